@@ -20,7 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from solver._steady_state import MIN_STEADY_BATCHES, mser_truncation
+from solver._steady_state import MIN_STEADY_BATCHES, mser_truncation, trend_drifting
 
 
 class SectionCounter:
@@ -129,7 +129,7 @@ def drifting(values) -> tuple[int, bool]:
     if n == 0:
         return 0, True
     d = mser_truncation(values)
-    return d, bool(n >= 4 and d == n // 2)
+    return d, trend_drifting(values[d:])
 
 
 def reduce_window(batches: dict, steering: tuple[str, ...]) -> WindowStats:

@@ -49,6 +49,7 @@ measured in benchmarks/README.md.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import asdict, dataclass
 from typing import Literal
@@ -60,6 +61,18 @@ FidelityName = Literal["smoke", "quick", "paper"]
 #: Shear modulus ``paper`` softens to (Lommen et al. 2014 via seed 004: above about 1e8 Pa the
 #: bulk resistance was unchanged).
 PAPER_SHEAR_MODULUS = _scaling.LOMMEN_MIN_SHEAR_MODULUS
+
+#: Fewest helix segments per turn of a DEM-resolution mesh: at 16 the flight faces deviate from
+#: the true helicoid by about 1 % of the screw diameter, under a quick particle's radius.
+MIN_DEM_SEGMENTS_PER_TURN = 16
+
+#: Half-width added to the flight-rim entrapment band (clearance, 2 clearance) on each side, as
+#: a fraction of the clearance (see :func:`clear_of_entrapment`).
+ENTRAPMENT_MARGIN = 0.1
+
+#: Fewest largest-particle diameters across the channel depth that the entrapment rule may
+#: coarsen to (the quick preset's own 2.4 minus a little).
+MIN_DIAMETERS_ACROSS = 2.2
 
 #: Gravity used for the characteristic impact velocity, m/s2.
 STANDARD_GRAVITY = 9.80665
@@ -91,6 +104,15 @@ class Fidelity:
         Fill/settle rounds when the target mass does not fit at once.
     settle_time : float
         Settling time between fill rounds, s.
+    mesh_edge_diameters : float or None
+        Build the screw and housing meshes at DEM resolution: helix segments per turn such that
+        a segment along the flight tip is about this many largest-particle diameters long
+        (between ``MIN_DEM_SEGMENTS_PER_TURN`` and the geometry's default), at the geometry's
+        coarsest allowed tolerance. None: the conveyor's own meshes.
+    max_pitches : int or None
+        Full mode only: simulate at most this many pitches of the conveyor (inlet pitch
+        included); length-proportional responses (torque, power, wear rate) are scaled to the
+        conveyor's length. None: the whole length.
     """
 
     name: str
@@ -105,6 +127,8 @@ class Fidelity:
     samples_per_revolution: int
     fill_rounds: int
     settle_time: float
+    mesh_edge_diameters: float | None = None
+    max_pitches: int | None = None
 
     def to_dict(self) -> dict:
         """All fields as a plain dict."""
@@ -127,11 +151,12 @@ PRESETS: dict[str, Fidelity] = {
         samples_per_revolution=40,
         fill_rounds=2,
         settle_time=0.1,
+        mesh_edge_diameters=1.0,
     ),
     "quick": Fidelity(
         name="quick",
-        diameters_across=4.0,
-        overlap_ratio=0.02,
+        diameters_across=2.4,
+        overlap_ratio=0.03,
         shear_modulus=None,
         rayleigh_fraction=0.2,
         min_revolutions=4,
@@ -141,6 +166,8 @@ PRESETS: dict[str, Fidelity] = {
         samples_per_revolution=60,
         fill_rounds=3,
         settle_time=0.1,
+        mesh_edge_diameters=1.0,
+        max_pitches=4,
     ),
     "paper": Fidelity(
         name="paper",
@@ -210,6 +237,8 @@ class ResolvedFidelity:
     samples_per_revolution : int
     sample_every : int
         Steps between samples.
+    mesh_segments_per_turn : int or None
+        Helix segments per turn of the DEM-resolution meshes (None: the conveyor's own).
     """
 
     preset: Fidelity
@@ -231,6 +260,7 @@ class ResolvedFidelity:
     max_simulated_time: float
     samples_per_revolution: int
     sample_every: int
+    mesh_segments_per_turn: int | None = None
 
     def to_dict(self) -> dict:
         """Plain data (the preset nested under "preset")."""
@@ -239,9 +269,64 @@ class ResolvedFidelity:
         return out
 
 
+def _in_entrapment_band(diameter: float, clearance: float) -> bool:
+    lo = (1.0 - ENTRAPMENT_MARGIN) * clearance
+    hi = (2.0 + ENTRAPMENT_MARGIN) * clearance
+    return lo < diameter < hi
+
+
+def clear_of_entrapment(scale: float, material, clearance: float, depth: float) -> float:
+    """Coarse-graining factor keeping every particle diameter out of the entrapment band.
+
+    A particle whose diameter d lies between the clearance c and 2 c is caught between the
+    flight rim and the housing: the rim touches it on the far side of its centre and wedges it
+    into the housing, and the kinematic screw drives the overlap up without bound. The band is
+    widened by ``ENTRAPMENT_MARGIN`` c on both sides. When ``scale`` puts a phase in the band,
+    the coarser way out (smallest diameter just above the band) is taken if the largest particle
+    still fits ``MIN_DIAMETERS_ACROSS`` times across the channel ``depth``; otherwise the finer
+    way out (largest diameter just below the band), never below the material's own particles
+    (scale 1). Returns ``scale`` itself when no phase is in the band.
+    """
+    d_min = 2.0 * material.min_radius
+    d_max = 2.0 * material.max_radius
+    if not any(_in_entrapment_band(2.0 * p.radius * scale, clearance) for p in material.phases):
+        return scale
+    coarser = (2.0 + ENTRAPMENT_MARGIN) * clearance / d_min * (1.0 + 1e-9)
+    if depth / (d_max * coarser) >= MIN_DIAMETERS_ACROSS:
+        return coarser
+    finer = (1.0 - ENTRAPMENT_MARGIN) * clearance / d_max * (1.0 - 1e-9)
+    return max(1.0, finer)
+
+
 def channel_depth(conveyor) -> float:
     """Radial depth of the conveying channel, housing radius - shaft radius, m."""
     return conveyor.housing_radius - conveyor.shaft_radius
+
+
+def dem_segments_per_turn(preset: Fidelity, conveyor, diameter: float) -> int | None:
+    """Helix segments per turn of the preset's DEM-resolution meshes (None: the conveyor's own).
+
+    A segment along the flight tip (chord of the screw radius) is about
+    ``preset.mesh_edge_diameters * diameter`` long, clamped between
+    ``MIN_DEM_SEGMENTS_PER_TURN`` and the conveyor's own resolution.
+    """
+    if preset.mesh_edge_diameters is None:
+        return None
+    finest = conveyor.mesh_resolution.segments_per_turn
+    edge = preset.mesh_edge_diameters * diameter
+    n = math.ceil(2.0 * math.pi * conveyor.screw_radius / edge)
+    return int(min(finest, max(MIN_DEM_SEGMENTS_PER_TURN, n)))
+
+
+def mesh_conveyor(conveyor, segments_per_turn: int | None):
+    """The conveyor whose meshes the engine uses: a DEM-resolution copy or itself."""
+    if segments_per_turn is None or segments_per_turn >= conveyor.mesh_resolution.segments_per_turn:
+        return conveyor
+    from geometry import _config
+
+    return dataclasses.replace(
+        conveyor, mesh_tolerance=_config.MAX_MESH_TOLERANCE, segments_per_turn=segments_per_turn
+    )
 
 
 def impact_velocity(conveyor, speed_rpm: float, g: float = STANDARD_GRAVITY) -> float:
@@ -279,6 +364,7 @@ def resolve(preset: Fidelity, conveyor, material, speed_rpm: float) -> ResolvedF
         scale = 1.0
     else:
         scale = max(1.0, h / (2.0 * preset.diameters_across * material.max_radius))
+        scale = clear_of_entrapment(scale, material, conveyor.clearance, h)
     velocity = impact_velocity(conveyor, speed_rpm)
     # Softening: the most demanding phase (stiffest result) so that no phase overlaps more.
     scaled = material.scaled(scale)
@@ -327,4 +413,5 @@ def resolve(preset: Fidelity, conveyor, material, speed_rpm: float) -> ResolvedF
         max_simulated_time=preset.max_simulated_time,
         samples_per_revolution=preset.samples_per_revolution,
         sample_every=every,
+        mesh_segments_per_turn=dem_segments_per_turn(preset, conveyor, 2.0 * final.max_radius),
     )

@@ -4,9 +4,12 @@ A single-flight screw discharges in pulses, once per revolution, so responses ar
 whole revolutions. The series is cut into batches of one revolution (or a whole number of
 revolutions); the start-up transient is removed by MSER truncation (White, 1997: the truncation
 point d minimising the marginal standard error sum_{i>d} (b_i - mean_d)^2 / (n - d)^2 over the
-batch means b_i), searched over the first half of the batches. When the minimum lies at the end
-of the searched half, or fewer than `MIN_STEADY_BATCHES` batches remain, the series is still
-drifting and the estimate is flagged not steady.
+batch means b_i), searched over the first half of the batches. The batches left after the
+truncation are the window; the series is still drifting, and the estimate flagged not steady,
+when the window's least-squares trend is significant (two-sided t test on the slope at level
+`DRIFT_ALPHA`) and changes the mean by more than `DRIFT_TOLERANCE` of it across the window, or
+when fewer than `MIN_STEADY_BATCHES` batches remain. (MSER alone cannot tell: on a short, noisy
+but stationary series its minimum often lies at the end of the searched half.)
 
 The standard error is the batch-means estimate s_b / sqrt(n_b) over the steady batches.
 """
@@ -18,6 +21,8 @@ from dataclasses import dataclass
 import numpy as np
 
 MIN_STEADY_BATCHES = 3  # fewer batch means give no usable standard error
+DRIFT_ALPHA = 0.05  # significance level of the window's trend
+DRIFT_TOLERANCE = 0.01  # trend change across the window below which it is not a drift
 
 
 @dataclass(frozen=True)
@@ -125,6 +130,33 @@ def mser_truncation(means: np.ndarray) -> int:
     return int(np.argmin(scores))  # the first minimum on ties
 
 
+def trend_drifting(window: np.ndarray) -> bool:
+    """Whether batch means still drift: a significant trend that moves the mean noticeably.
+
+    Least-squares slope b of the batch means against their index, its standard error s_b from
+    the residuals (n - 2 degrees of freedom); drifting when |b| / s_b exceeds the two-sided
+    t quantile at `DRIFT_ALPHA` and |b| (n - 1) > `DRIFT_TOLERANCE` |mean|. Fewer than three
+    batches cannot show a trend (False).
+    """
+    from scipy import stats
+
+    y = np.asarray(window, dtype=float)
+    n = len(y)
+    if n < 3:
+        return False
+    x = np.arange(n) - 0.5 * (n - 1)
+    slope = float(x @ (y - y.mean()) / (x @ x))
+    change = abs(slope) * (n - 1)
+    if change <= DRIFT_TOLERANCE * abs(y.mean()):
+        return False
+    resid = y - y.mean() - slope * x
+    s2 = float(resid @ resid) / (n - 2)
+    if s2 == 0.0:
+        return True
+    t = abs(slope) / np.sqrt(s2 / float(x @ x))
+    return bool(t > stats.t.ppf(1.0 - 0.5 * DRIFT_ALPHA, n - 2))
+
+
 def steady_mean(t: np.ndarray, y: np.ndarray, period: float) -> SteadyEstimate:
     """Steady-state mean and standard error of a signal, averaged over whole periods."""
     starts, means = batch_means(t, y, period)
@@ -133,8 +165,7 @@ def steady_mean(t: np.ndarray, y: np.ndarray, period: float) -> SteadyEstimate:
         return SteadyEstimate(float("nan"), float("nan"), False, float("nan"), 0, means)
     d = mser_truncation(means)
     window = means[d:]
-    drifting = n >= 4 and d == n // 2
-    steady = (not drifting) and len(window) >= MIN_STEADY_BATCHES
+    steady = (not trend_drifting(window)) and len(window) >= MIN_STEADY_BATCHES
     stderr = float(window.std(ddof=1) / np.sqrt(len(window))) if len(window) > 1 else float("nan")
     return SteadyEstimate(
         mean=float(window.mean()),

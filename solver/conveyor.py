@@ -34,6 +34,7 @@ power (both positive when the screw does work on the material).
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import sys
 import time
@@ -57,7 +58,7 @@ DEFAULT_SOLID_FRACTION = 0.58
 #: filled completely is a confined plug whose wall friction the kinematic flight cannot
 #: overcome (a 1 m run at fill 1 jammed coarse, soft particles to 20 % overlap); 0.8 leaves a
 #: free surface and is near the steady fill of a flooded horizontal screw.
-FULL_MODE_INITIAL_FILL = 0.8
+FULL_MODE_INITIAL_FILL = 0.45
 
 #: Feeding steps per revolution in full mode (the inlet is topped up between them): eight keeps
 #: the inlet pitch within a few per cent of flooded at every speed.
@@ -318,7 +319,7 @@ def simulate_conveyor(
         Screw speed, rev/min, > 0 (the screw turns in the sense that conveys towards +x).
     fill_level : float, optional
         Fraction of the free volume filled with bulk material, in (0, 1]. Required in periodic
-        mode; in full mode the initial fill (default ``FULL_MODE_INITIAL_FILL`` = 0.8).
+        mode; in full mode the initial fill (default ``FULL_MODE_INITIAL_FILL`` = 0.45).
     mode : {"periodic", "full"}
     fidelity : {"smoke", "quick", "paper"} or solver._fidelity.Fidelity
         Preset of coarse graining, stiffness, time step, duration and averaging
@@ -439,6 +440,15 @@ class _ConveyorRun:
         self.gravity = conveyor.gravity()
         self.bulk_density, self.bulk_density_source = _bulk_density(material)
         vpp = conveyor.free_space.volume_per_pitch
+        # full mode at a preset with max_pitches: a shorter copy of the conveyor is simulated and
+        # the length-proportional responses are scaled to the whole length
+        self.simulated = conveyor
+        if mode == "full" and preset.max_pitches is not None:
+            short = preset.max_pitches * conveyor.pitch
+            if short < conveyor.length:
+                self.simulated = dataclasses.replace(conveyor, length=short)
+        self.length_scale = conveyor.length / self.simulated.length if mode == "full" else 1.0
+        meshed = _fidelity.mesh_conveyor(self.simulated, self.fid.mesh_segments_per_turn)
         if mode == "periodic":
             self.length = pitches * conveyor.pitch
             self.free_volume = vpp * pitches
@@ -450,14 +460,14 @@ class _ConveyorRun:
                     "pitches or a finer fidelity"
                 )
             periodic = {"x": (0.0, self.length)}
-            screw_mesh = conveyor.periodic_screw_surface(pitches)
-            housing_mesh = conveyor.periodic_housing_surface(pitches)
+            screw_mesh = meshed.periodic_screw_surface(pitches)
+            housing_mesh = meshed.periodic_housing_surface(pitches)
         else:
-            self.length = conveyor.length
-            self.free_volume = vpp * conveyor.length / conveyor.pitch
+            self.length = self.simulated.length
+            self.free_volume = vpp * self.length / conveyor.pitch
             periodic = None
-            screw_mesh = conveyor.screw_mesh
-            housing_mesh = conveyor.housing_mesh
+            screw_mesh = meshed.screw_mesh
+            housing_mesh = meshed.housing_mesh
         self.screw_mesh = screw_mesh
         self.sim = Simulation(
             self.eng.materials,
@@ -593,7 +603,9 @@ class _ConveyorRun:
         masses = sim.masses
         self.counter.update(ids, pos[:, 0], masses, self.tagger.of_id[ids])
         torque_on_screw = sim.wall_torque(self.screw)
-        drive_torque = -float(torque_on_screw[0]) * math.copysign(1.0, self.omega)
+        drive_torque = (
+            -float(torque_on_screw[0]) * math.copysign(1.0, self.omega) * self.length_scale
+        )
         overlap = sim.max_overlap_ratio
         self.max_overlap = max(self.max_overlap, overlap)
         row = {
@@ -634,11 +646,14 @@ class _ConveyorRun:
         return {
             "shear_intensity": float(shear_screw[self.flight_mask].sum())
             / (self.flight_area * self.period),
-            "wear_rate": k_over_h * float(shear_screw.sum() + shear_housing.sum()) / self.period,
+            "wear_rate": k_over_h * float(shear_screw.sum() + shear_housing.sum())
+            * self.length_scale
+            / self.period,
             "wear_rate_engine": float(
                 np.asarray(fields_screw["archard_wear"]).sum()
                 + np.asarray(fields_housing["archard_wear"]).sum()
             )
+            * self.length_scale
             / self.period,
         }
 
@@ -807,6 +822,8 @@ class _ConveyorRun:
             "threads": numba.get_num_threads(),
             "placement_gap": _conveyor_fill.PLACEMENT_GAP,
             "pitches": self.pitches if self.mode == "periodic" else None,
+            "simulated_length": self.length,
+            "length_scale": self.length_scale,
             "feed_chunks_per_revolution": self.chunks if self.mode == "full" else None,
         }
         inputs = {

@@ -113,3 +113,61 @@ def test_preset_records_every_numerical_choice():
         assert key in d
     assert d["preset"]["name"] == "quick"
     assert np.isfinite(d["dt"]) and d["dt"] > 0
+
+
+@pytest.mark.parametrize(
+    ("clearance", "expected"),
+    [
+        # quick's 2.4 across gives d = h / 2.4; c = 6 mm: d = 12.9 mm lies above 2.1 c: kept
+        (0.006, "kept"),
+        # c = 6.57 mm (seed 004 factorial level): d = 13.2 mm in (0.9 c, 2.1 c); 2.1 c = 13.8 mm
+        # still fits 2.2 times across: coarser
+        (0.00657, "coarser"),
+        # c = 10 mm: 2.1 c = 21 mm would be 1.7 across: finer, d = 0.9 c
+        (0.010, "finer"),
+    ],
+)
+def test_quick_keeps_particles_out_of_the_flight_rim_entrapment_band(clearance, expected):
+    conveyor = ScrewConveyor(
+        screw_diameter=0.0775, shaft_diameter=0.0275, pitch=0.0825, clearance=clearance,
+        length=1.0,
+    )  # fmt: skip
+    preset = _fidelity.get("quick")
+    res = _fidelity.resolve(preset, conveyor, materials.get("alumina-abrasive"), 200.0)
+    d = 2.0 * res.radii["alumina-abrasive"]
+    h = conveyor.housing_radius - conveyor.shaft_radius
+    nominal = h / preset.diameters_across
+    assert not 0.9 * clearance < d < 2.1 * clearance
+    if expected == "kept":
+        assert d == pytest.approx(nominal)
+    elif expected == "coarser":
+        assert d == pytest.approx(2.1 * clearance) and h / d >= _fidelity.MIN_DIAMETERS_ACROSS
+    else:
+        assert d == pytest.approx(0.9 * clearance)
+
+
+def test_entrapment_rule_checks_every_phase_of_a_mixture():
+    concrete = materials.get("concrete")
+    d_max, d_min = 2 * concrete.max_radius, 2 * concrete.min_radius
+    # choose a clearance that puts the small phase (not the large one) in the band at scale 1
+    clearance = d_min / 1.5
+    scale = _fidelity.clear_of_entrapment(1.0, concrete, clearance, depth=100 * d_max)
+    for p in concrete.phases:
+        assert not 0.9 * clearance < 2 * p.radius * scale < 2.1 * clearance
+    assert scale > 1.0  # the coarser way out (it fits across the deep channel)
+
+
+def test_dem_mesh_segments_follow_the_particle_size():
+    preset = _fidelity.get("quick")
+    res = _fidelity.resolve(preset, SEED_004, materials.get("alumina-abrasive"), 200.0)
+    d = 2.0 * res.radii["alumina-abrasive"]
+    n = res.mesh_segments_per_turn
+    chord = 2.0 * math.pi * SEED_004.screw_radius / n
+    assert chord <= preset.mesh_edge_diameters * d < 2.0 * math.pi * SEED_004.screw_radius / (n - 1)
+    coarse = _fidelity.mesh_conveyor(SEED_004, n)
+    assert coarse.mesh_resolution.segments_per_turn == n
+    assert len(coarse.screw_mesh.faces) < len(SEED_004.screw_mesh.faces) / 3
+    # the coarse meshes bound the same channel: free volume within 2 %
+    assert coarse.screw_mesh.volume == pytest.approx(SEED_004.screw_mesh.volume, rel=0.02)
+    assert _fidelity.resolve(_fidelity.get("paper"), SEED_004, materials.get("alumina-abrasive"),
+                             200.0).mesh_segments_per_turn is None  # fmt: skip

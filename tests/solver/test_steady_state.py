@@ -67,3 +67,25 @@ def test_batch_means_standard_error_has_its_nominal_coverage():
 def test_bad_period_is_refused(period):
     with pytest.raises(ValueError, match="period must be > 0"):
         batch_means(np.arange(3.0), np.arange(3.0), period)
+
+
+def test_short_stationary_noise_is_steady_at_about_the_trend_tests_level():
+    # eight noisy revolutions with no drift: the trend test rejects about DRIFT_ALPHA of them
+    # (MSER alone flagged nearly half of such series because its minimum sat at n/2)
+    from solver._steady_state import trend_drifting
+
+    rng = np.random.default_rng(5)
+    trials = 2000
+    flagged = sum(trend_drifting(1.0 + rng.normal(0, 0.05, 8)) for _ in range(trials))
+    # binomial sd at p = 0.05 over 2000 trials is 0.5 %
+    assert 0.03 <= flagged / trials <= 0.07
+
+
+def test_a_trend_of_several_standard_errors_is_drifting():
+    from solver._steady_state import trend_drifting
+
+    rng = np.random.default_rng(6)
+    series = 1.0 + 0.03 * np.arange(8) + rng.normal(0, 0.01, 8)
+    assert trend_drifting(series)
+    # a significant but tiny trend (0.3 % across the window) is below the tolerance
+    assert not trend_drifting(1.0 + 0.0004 * np.arange(8) + rng.normal(0, 1e-5, 8))
