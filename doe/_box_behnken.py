@@ -7,7 +7,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from ._design import Design, run_order_for
+from ._design import Design, generated_design
 from ._factor import Factor, as_factors
 from ._two_level import check_count, yates
 
@@ -103,21 +103,19 @@ def box_behnken(
     block = np.concatenate(
         [np.array(one_blocks) + (r * n_b if blocks else 0) for r in range(replicates)]
     )
-    types = one_types
     groups = [g for gs in block_groups for g in gs]
-    return Design(
+    return generated_design(
         factors,
         points,
-        point_type=types * replicates,
-        block=block,
-        run_order=run_order_for(block, randomize, seed),
+        one_types * replicates,
         kind="box_behnken",
         metadata={
             "groups": [list(g) for g in groups],
             "center": n_center,
             "blocks": n_b,
             "replicates": replicates,
-            "randomize": bool(randomize),
-            "seed": seed if isinstance(seed, int) else None,
         },
+        randomize=randomize,
+        seed=seed,
+        block=block,
     )

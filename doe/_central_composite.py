@@ -11,7 +11,7 @@ import numpy as np
 
 from ._aliases import defining_relation, parse_generators, signed_word_text, word_order, word_str
 from ._coding_map import CodingMap
-from ._design import Design, _check_choice, run_order_for
+from ._design import Design, _check_choice, generated_design
 from ._factor import Factor, as_factors
 from ._fractional import fraction_points
 from ._two_level import check_count
@@ -326,16 +326,15 @@ def central_composite(
         "replicates": replicates,
         "factorial_level": None if factorial_level is None else float(factorial_level),
         "order": order,
-        "randomize": bool(randomize),
-        "seed": seed if isinstance(seed, int) else None,
     }
-    return Design(
+    return generated_design(
         factors,
         points,
-        point_type=all_types,
-        block=block,
-        run_order=run_order_for(block, randomize, seed),
+        all_types,
         kind="central_composite",
-        coding=coding,
         metadata=metadata,
+        randomize=randomize,
+        seed=seed,
+        block=block,
+        coding=coding,
     )

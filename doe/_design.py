@@ -61,6 +61,79 @@ def run_order_for(blocks: np.ndarray, randomize: bool, seed) -> np.ndarray:
     return order
 
 
+def generated_design(
+    factors: Sequence[Factor],
+    points: np.ndarray,
+    point_type: Sequence[str],
+    *,
+    kind: str,
+    metadata: dict,
+    randomize: bool,
+    seed,
+    block: np.ndarray | None = None,
+    coding: CodingMap | None = None,
+    natural=None,
+) -> Design:
+    """The Design a generator returns, with its run order and run options recorded.
+
+    Parameters
+    ----------
+    factors : sequence of Factor
+    points : (n, k) float
+        Runs in coded units, in standard order.
+    point_type : sequence of str
+        Per run.
+    kind : str
+        Name of the generator.
+    metadata : dict
+        The generator's own properties; ``"randomize"`` and ``"seed"`` (an int seed, else
+        None: a Generator is not JSON) are appended.
+    randomize : bool
+        Random run order within each block (see :func:`run_order_for`).
+    seed : int or numpy.random.Generator, optional
+        Passed to ``numpy.random.default_rng``.
+    block : (n,) int, optional
+        Block per run (default all 1).
+    coding : CodingMap, optional
+    natural : (n, k) float, optional
+        Passed to :class:`Design`.
+
+    Returns
+    -------
+    Design
+    """
+    block = np.ones(len(points), dtype=int) if block is None else block
+    return Design(
+        factors,
+        points,
+        point_type=point_type,
+        block=block,
+        run_order=run_order_for(block, randomize, seed),
+        kind=kind,
+        coding=coding,
+        metadata={
+            **metadata,
+            "randomize": bool(randomize),
+            "seed": seed if isinstance(seed, int) else None,
+        },
+        natural=natural,
+    )
+
+
+def with_center_runs(cube: np.ndarray, center: int, replicates: int):
+    """Factorial runs, then `center` centre runs; the whole repeated `replicates` times.
+
+    Returns
+    -------
+    points : (replicates * (len(cube) + center), k) float
+    point_type : list of str
+        ``"factorial"`` and ``"center"``.
+    """
+    one = np.vstack([cube, np.zeros((center, cube.shape[1]))])
+    types = ["factorial"] * len(cube) + ["center"] * center
+    return np.vstack([one] * replicates), types * replicates
+
+
 @dataclass(frozen=True)
 class DesignSummary:
     """Properties of a design for a model, as printed by ``screwdoe design``.

@@ -6,7 +6,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from ._design import Design, run_order_for
+from ._design import Design, generated_design, with_center_runs
 from ._factor import Factor, as_factors
 from ._two_level import check_count
 
@@ -63,23 +63,18 @@ def full_factorial(
     grids = [np.linspace(-1.0, 1.0, c) for c in counts]
     index = np.indices(counts[::-1]).reshape(k, -1)[::-1].T  # first factor fastest
     cube = np.column_stack([grids[j][index[:, j]] for j in range(k)])
-    one = np.vstack([cube, np.zeros((center, k))])
-    ptype = ["factorial"] * len(cube) + ["center"] * center
-    points = np.vstack([one] * replicates)
-    block = np.ones(len(points), dtype=int)
-    return Design(
+    points, ptype = with_center_runs(cube, center, replicates)
+    return generated_design(
         factors,
         points,
-        point_type=ptype * replicates,
-        block=block,
-        run_order=run_order_for(block, randomize, seed),
+        ptype,
         kind="full_factorial",
         metadata={
             "levels": counts,
             "center": center,
             "replicates": replicates,
-            "randomize": bool(randomize),
-            "seed": seed if isinstance(seed, int) else None,
             "defining_relation": [],
         },
+        randomize=randomize,
+        seed=seed,
     )

@@ -17,7 +17,7 @@ from ._aliases import (
     wordlength_pattern,
 )
 from ._config import FRACTIONAL_SEARCH_LIMIT, MAX_GENERATORS
-from ._design import Design, run_order_for
+from ._design import Design, generated_design, with_center_runs
 from ._factor import Factor, as_factors
 from ._two_level import check_count, yates
 
@@ -216,24 +216,18 @@ def fractional_factorial(
         raise ValueError(
             f"resolution must be reachable by the generators ({achieved}), got {resolution}"
         )
-    cube = fraction_points(k, gens)
-    one = np.vstack([cube, np.zeros((center, k))])
-    ptype = (["factorial"] * len(cube) + ["center"] * center) * replicates
-    points = np.vstack([one] * replicates)
-    block = np.ones(len(points), dtype=int)
-    return Design(
+    points, ptype = with_center_runs(fraction_points(k, gens), center, replicates)
+    return generated_design(
         factors,
         points,
-        point_type=ptype,
-        block=block,
-        run_order=run_order_for(block, randomize, seed),
+        ptype,
         kind="fractional_factorial",
         metadata={
             "generators": [g.text(k) for g in gens],
             "defining_relation": [signed_word_text(s, mk, k) for s, mk in words],
             "center": center,
             "replicates": replicates,
-            "randomize": bool(randomize),
-            "seed": seed if isinstance(seed, int) else None,
         },
+        randomize=randomize,
+        seed=seed,
     )

@@ -7,7 +7,7 @@ from collections.abc import Mapping, Sequence
 
 import numpy as np
 
-from ._design import Design, run_order_for
+from ._design import Design, generated_design
 from ._factor import Factor, as_factors
 from ._two_level import check_count
 
@@ -90,20 +90,17 @@ def one_factor_at_a_time(
             types.append("sweep")
     natural = np.array(rows, dtype=float)
     coded = np.column_stack([f.code(natural[:, j]) for j, f in enumerate(factors)])
-    block = np.ones(len(coded), dtype=int)
-    return Design(
+    return generated_design(
         factors,
         coded,
-        point_type=types,
-        block=block,
-        run_order=run_order_for(block, randomize, seed),
+        types,
         kind="one_factor_at_a_time",
         metadata={
             "baseline": {n: float(base[n]) for n in names},
             "levels": {n: [float(v) for v in vs] for n, vs in sweeps.items()},
-            "randomize": bool(randomize),
-            "seed": seed if isinstance(seed, int) else None,
         },
+        randomize=randomize,
+        seed=seed,
         natural=natural,
     )
 

@@ -10,7 +10,7 @@ from scipy.linalg import hadamard
 
 from ._aliases import LETTERS, Generator, defining_relation, signed_word_text
 from ._config import MAX_GENERATORS
-from ._design import Design, run_order_for
+from ._design import Design, generated_design
 from ._factor import Factor, as_factors
 from ._two_level import check_count
 
@@ -90,8 +90,7 @@ def plackett_burman(
                 "runs must be a multiple of 4 that is a power of two or one more than a prime "
                 f"= 3 mod 4, got {n}"
             )
-    metadata: dict = {"runs": n, "randomize": bool(randomize)}
-    metadata["seed"] = seed if isinstance(seed, int) else None
+    metadata: dict = {"runs": n}
     if (n & (n - 1)) == 0:
         # Sylvester Hadamard matrix, negated so that column 2**b is factor b in Yates order;
         # column j is then (-1)**(w + 1) times the product of the base columns of the w set
@@ -120,14 +119,12 @@ def plackett_burman(
         matrix = _paley_rows(n)
         metadata["regular"] = False
         metadata["resolution"] = 3
-    points = matrix[:, :k]
-    block = np.ones(n, dtype=int)
-    return Design(
+    return generated_design(
         factors,
-        points,
-        point_type=["factorial"] * n,
-        block=block,
-        run_order=run_order_for(block, randomize, seed),
+        matrix[:, :k],
+        ["factorial"] * n,
         kind="plackett_burman",
         metadata=metadata,
+        randomize=randomize,
+        seed=seed,
     )
