@@ -14,6 +14,7 @@ from ._aliases import AliasTable
 from ._box_behnken import box_behnken
 from ._central_composite import axial_distance, central_composite
 from ._coding_map import CodingMap
+from ._crossed import crossed, level_grid
 from ._design import Design, DesignSummary
 from ._factor import Factor
 from ._factorial import full_factorial
@@ -33,9 +34,11 @@ __all__ = [
     "axial_distance",
     "box_behnken",
     "central_composite",
+    "crossed",
     "fractional_factorial",
     "full_factorial",
     "latin_hypercube",
+    "level_grid",
     "model_terms",
     "one_factor_at_a_time",
     "plackett_burman",
