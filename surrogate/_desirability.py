@@ -117,7 +117,44 @@ class Goal:
 
 
 @dataclass(frozen=True)
-class Maximize(Goal):
+class _Ramp(Goal):
+    """A one-sided goal (Maximize, Minimize): d ramps between ``low`` and ``high``.
+
+    ``_rises`` says which way: up from 0 at ``low`` to 1 at ``high`` (Maximize), or down
+    from 1 at ``low`` to 0 at ``high`` (Minimize).
+    """
+
+    low: float
+    high: float
+    weight: float = 1.0
+    importance: float = 1.0
+
+    _rises = True
+
+    def __post_init__(self):
+        name = type(self).__name__
+        object.__setattr__(self, "low", _finite(f"{name} low", self.low))
+        object.__setattr__(self, "high", _finite(f"{name} high", self.high))
+        self._check_order()
+        object.__setattr__(self, "weight", _positive(f"{name} weight", self.weight))
+        object.__setattr__(self, "importance", _positive(f"{name} importance", self.importance))
+
+    def _d(self, y):
+        toward = y - self.low if self._rises else self.high - y
+        ramp = np.clip(toward / (self.high - self.low), 0.0, 1.0)
+        return ramp**self.weight
+
+    def _shortfall(self, y):
+        return np.maximum(self.low - y if self._rises else y - self.high, 0.0)
+
+    def describe(self) -> str:
+        at_low, at_high = (0, 1) if self._rises else (1, 0)
+        name = type(self).__name__.lower()
+        return f"{name}, {at_low} at {self.low:g}, {at_high} at {self.high:g}" + _extras(self)
+
+
+@dataclass(frozen=True)
+class Maximize(_Ramp):
     """Larger is better: d rises from 0 at ``low`` to 1 at ``high``.
 
     Parameters
@@ -137,33 +174,12 @@ class Maximize(Goal):
         When a value is not finite, ``high <= low`` or a weight/importance is not > 0.
     """
 
-    low: float
-    high: float
-    weight: float = 1.0
-    importance: float = 1.0
-
     kind = "max"
-
-    def __post_init__(self):
-        object.__setattr__(self, "low", _finite("Maximize low", self.low))
-        object.__setattr__(self, "high", _finite("Maximize high", self.high))
-        self._check_order()
-        object.__setattr__(self, "weight", _positive("Maximize weight", self.weight))
-        object.__setattr__(self, "importance", _positive("Maximize importance", self.importance))
-
-    def _d(self, y):
-        ramp = np.clip((y - self.low) / (self.high - self.low), 0.0, 1.0)
-        return ramp**self.weight
-
-    def _shortfall(self, y):
-        return np.maximum(self.low - y, 0.0)
-
-    def describe(self) -> str:
-        return f"maximize, 0 at {self.low:g}, 1 at {self.high:g}" + _extras(self)
+    _rises = True
 
 
 @dataclass(frozen=True)
-class Minimize(Goal):
+class Minimize(_Ramp):
     """Smaller is better: d falls from 1 at ``low`` to 0 at ``high``.
 
     Parameters
@@ -183,29 +199,8 @@ class Minimize(Goal):
         When a value is not finite, ``high <= low`` or a weight/importance is not > 0.
     """
 
-    low: float
-    high: float
-    weight: float = 1.0
-    importance: float = 1.0
-
     kind = "min"
-
-    def __post_init__(self):
-        object.__setattr__(self, "low", _finite("Minimize low", self.low))
-        object.__setattr__(self, "high", _finite("Minimize high", self.high))
-        self._check_order()
-        object.__setattr__(self, "weight", _positive("Minimize weight", self.weight))
-        object.__setattr__(self, "importance", _positive("Minimize importance", self.importance))
-
-    def _d(self, y):
-        ramp = np.clip((self.high - y) / (self.high - self.low), 0.0, 1.0)
-        return ramp**self.weight
-
-    def _shortfall(self, y):
-        return np.maximum(y - self.high, 0.0)
-
-    def describe(self) -> str:
-        return f"minimize, 1 at {self.low:g}, 0 at {self.high:g}" + _extras(self)
+    _rises = False
 
 
 @dataclass(frozen=True)
