@@ -5,64 +5,17 @@ import itertools
 import numpy as np
 import pytest
 from pyDOE3 import ccdesign
+from seed_data import SEED004_CCD, SEED004_NAMES, SEED004_TABLE2, seed004_factors
 
 from doe import Factor, central_composite, model_terms
 from doe._central_composite import axial_distance
 
-# Seed 004 (004_04df4bd40302c91b.txt), Table 2, typed from the paper: run order, coded A-E,
-# N [rpm], clearance [mm], D_screw [mm], D_shaft [mm], pitch [mm].
-SEED004_TABLE2 = """
-1 0 0 0 0 -2 200.0 6.0 77.5 27.5 75.0
-2 1 -1 -1 -1 -1 214.2 4.9 75.4 25.4 80.4
-3 -1 1 -1 -1 -1 185.8 7.1 75.4 25.4 80.4
-4 -1 -1 1 -1 -1 185.8 4.9 79.6 25.4 80.4
-5 1 1 1 -1 -1 214.2 7.1 79.6 25.4 80.4
-6 -1 -1 -1 1 -1 185.8 4.9 75.4 29.6 80.4
-7 1 1 -1 1 -1 214.2 7.1 75.4 29.6 80.4
-8 1 -1 1 1 -1 214.2 4.9 79.6 29.6 80.4
-9 -1 1 1 1 -1 185.8 7.1 79.6 29.6 80.4
-10 0 0 0 -2 0 200.0 6.0 77.5 20.0 82.5
-11 0 0 -2 0 0 200.0 6.0 70.0 27.5 82.5
-12 0 -2 0 0 0 200.0 2.0 77.5 27.5 82.5
-13 -2 0 0 0 0 150.0 6.0 77.5 27.5 82.5
-14 0 0 0 0 0 200.0 6.0 77.5 27.5 82.5
-15 2 0 0 0 0 250.0 6.0 77.5 27.5 82.5
-16 0 2 0 0 0 200.0 10.0 77.5 27.5 82.5
-17 0 0 2 0 0 200.0 6.0 85.0 27.5 82.5
-18 0 0 0 2 0 200.0 6.0 77.5 35.0 82.5
-19 -1 -1 -1 -1 1 185.8 4.9 75.4 25.4 84.6
-20 1 1 -1 -1 1 214.2 7.1 75.4 25.4 84.6
-21 1 -1 1 -1 1 214.2 4.9 79.6 25.4 84.6
-22 -1 1 1 -1 1 185.8 7.1 79.6 25.4 84.6
-23 1 -1 -1 1 1 214.2 4.9 75.4 29.6 84.6
-24 -1 1 -1 1 1 185.8 7.1 75.4 29.6 84.6
-25 -1 -1 1 1 1 185.8 4.9 79.6 29.6 84.6
-26 1 1 1 1 1 214.2 7.1 79.6 29.6 84.6
-27 0 0 0 0 2 200.0 6.0 77.5 27.5 90.0
-"""
-TABLE = np.array([[float(v) for v in line.split()] for line in SEED004_TABLE2.strip().splitlines()])
-NAMES = ["N_rpm", "clearance", "D_screw", "D_shaft", "pitch"]
-
-
-def seed004_factors():
-    return [
-        Factor("N_rpm", 150, 250, "rpm"),
-        Factor("clearance", 2, 10, "mm"),
-        Factor("D_screw", 70, 85, "mm"),
-        Factor("D_shaft", 20, 35, "mm"),
-        Factor("pitch", 75, 90, "mm"),
-    ]
+TABLE = SEED004_TABLE2
+NAMES = SEED004_NAMES
 
 
 def seed004_design():
-    return central_composite(
-        seed004_factors(),
-        alpha=2,
-        placement="inscribed",
-        generators=["E=ABCD"],
-        center=1,
-        factorial_level=0.284,
-    )
+    return central_composite(seed004_factors(), **SEED004_CCD)
 
 
 def test_seed004_table2_reproduced_exactly():
@@ -90,15 +43,7 @@ def test_table2_order_is_lexicographic_not_minitab_standard_order():
     # Minitab's standard order (cube, axial, centre): check both readings against the table.
     keys = [tuple(row[5:0:-1]) for row in TABLE]
     assert keys == sorted(keys)
-    standard = central_composite(
-        seed004_factors(),
-        alpha=2,
-        placement="inscribed",
-        generators=["E=ABCD"],
-        center=1,
-        factorial_level=0.284,
-        order="standard",
-    )
+    standard = central_composite(seed004_factors(), **SEED004_CCD, order="standard")
     first = standard.coded[NAMES].to_numpy()
     assert not np.array_equal(first, TABLE[:, 1:6])
     assert standard.coded["point_type"].tolist()[:16] == ["factorial"] * 16

@@ -2,10 +2,10 @@
 
 import numpy as np
 import pytest
+from seed_data import SEED004_CCD, seed004_factors
 
 from doe import (
     Design,
-    Factor,
     box_behnken,
     central_composite,
     fractional_factorial,
@@ -15,13 +15,7 @@ from doe import (
     plackett_burman,
 )
 
-FACTORS = [
-    Factor("speed_rpm", 150, 250, "rpm"),
-    Factor("clearance", 2, 10, "mm"),
-    Factor("D_screw", 70, 85, "mm"),
-    Factor("D_shaft", 20, 35, "mm"),
-    Factor("pitch", 75, 90, "mm"),
-]
+FACTORS = seed004_factors("speed_rpm")
 
 
 def _multiset(rows):
@@ -29,14 +23,7 @@ def _multiset(rows):
 
 
 DESIGNS = {
-    "seed004": lambda: central_composite(
-        FACTORS,
-        alpha=2,
-        placement="inscribed",
-        generators=["E=ABCD"],
-        center=1,
-        factorial_level=0.284,
-    ),
+    "seed004": lambda: central_composite(FACTORS, **SEED004_CCD),
     "ccd-blocked-random": lambda: central_composite(
         FACTORS[:3], alpha="orthogonal", blocks=3, center=(2, 2), randomize=True, seed=5
     ),

@@ -1,12 +1,14 @@
 import pytest
 from runner_fixtures import analytic_conveyor
+from seed_data import SPEED_CLEARANCE_FACTORS_TOML
 
 from studies._campaign import rebuild_report, run_study
 from studies._runner import LocalPool
 from studies._spec import parse_spec
 from studies._store import RunStore
 
-SPEC = """
+SPEC = (
+    """
 name = "two-factor"
 description = "face-centred CCD over speed and clearance <with markup & quotes>"
 fidelity = "smoke"
@@ -26,20 +28,9 @@ name = "alumina-abrasive"
 [operating]
 speed_rpm = 200
 
-[[factors]]
-name = "speed_rpm"
-field = "operating.speed_rpm"
-low = 150
-high = 250
-unit = "rpm"
-
-[[factors]]
-name = "clearance"
-field = "geometry.clearance"
-low = 2
-high = 10
-unit = "mm"
-
+"""
+    + SPEED_CLEARANCE_FACTORS_TOML
+    + """
 [design]
 type = "ccd"
 alpha = "face"
@@ -66,6 +57,7 @@ high = 40.0
 [confirmation]
 enabled = true
 """
+)
 
 
 @pytest.fixture(scope="module")

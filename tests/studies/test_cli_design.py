@@ -2,55 +2,17 @@
 
 import numpy as np
 import pytest
+from seed_data import SEED004_CCD, SEED004_NAMES, SEED004_RANGES, SEED004_TABLE2, seed004_factors
 
 import doe
-from doe import Design, Factor
+from doe import Design
 from studies.cli import main
 
-# Seed 004 Table 2 (run order, coded A-E, N, clearance, D_screw, D_shaft, pitch), from the paper.
-TABLE2 = """
-1 0 0 0 0 -2 200.0 6.0 77.5 27.5 75.0
-2 1 -1 -1 -1 -1 214.2 4.9 75.4 25.4 80.4
-3 -1 1 -1 -1 -1 185.8 7.1 75.4 25.4 80.4
-4 -1 -1 1 -1 -1 185.8 4.9 79.6 25.4 80.4
-5 1 1 1 -1 -1 214.2 7.1 79.6 25.4 80.4
-6 -1 -1 -1 1 -1 185.8 4.9 75.4 29.6 80.4
-7 1 1 -1 1 -1 214.2 7.1 75.4 29.6 80.4
-8 1 -1 1 1 -1 214.2 4.9 79.6 29.6 80.4
-9 -1 1 1 1 -1 185.8 7.1 79.6 29.6 80.4
-10 0 0 0 -2 0 200.0 6.0 77.5 20.0 82.5
-11 0 0 -2 0 0 200.0 6.0 70.0 27.5 82.5
-12 0 -2 0 0 0 200.0 2.0 77.5 27.5 82.5
-13 -2 0 0 0 0 150.0 6.0 77.5 27.5 82.5
-14 0 0 0 0 0 200.0 6.0 77.5 27.5 82.5
-15 2 0 0 0 0 250.0 6.0 77.5 27.5 82.5
-16 0 2 0 0 0 200.0 10.0 77.5 27.5 82.5
-17 0 0 2 0 0 200.0 6.0 85.0 27.5 82.5
-18 0 0 0 2 0 200.0 6.0 77.5 35.0 82.5
-19 -1 -1 -1 -1 1 185.8 4.9 75.4 25.4 84.6
-20 1 1 -1 -1 1 214.2 7.1 75.4 25.4 84.6
-21 1 -1 1 -1 1 214.2 4.9 79.6 25.4 84.6
-22 -1 1 1 -1 1 185.8 7.1 79.6 25.4 84.6
-23 1 -1 -1 1 1 214.2 4.9 75.4 29.6 84.6
-24 -1 1 -1 1 1 185.8 7.1 75.4 29.6 84.6
-25 -1 -1 1 1 1 185.8 4.9 79.6 29.6 84.6
-26 1 1 1 1 1 214.2 7.1 79.6 29.6 84.6
-27 0 0 0 0 2 200.0 6.0 77.5 27.5 90.0
-"""
-TABLE = np.array([[float(v) for v in line.split()] for line in TABLE2.strip().splitlines()])
+TABLE = SEED004_TABLE2
 FACTOR_ARGS = [
-    "--factor",
-    "N_rpm=150:250:rpm",
-    "--factor",
-    "clearance=2:10:mm",
-    "--factor",
-    "D_screw=70:85:mm",
-    "--factor",
-    "D_shaft=20:35:mm",
-    "--factor",
-    "pitch=75:90:mm",
+    arg for n, low, high, unit in SEED004_RANGES for arg in ("--factor", f"{n}={low}:{high}:{unit}")
 ]
-NAMES = ["N_rpm", "clearance", "D_screw", "D_shaft", "pitch"]
+NAMES = SEED004_NAMES
 
 
 def test_seed004_table_round_trip_through_the_command(tmp_path, capsys):
@@ -85,20 +47,7 @@ def test_seed004_table_round_trip_through_the_command(tmp_path, capsys):
     assert np.all(np.round(natural[NAMES].to_numpy(), 1) == TABLE[:, 6:])
     assert [f.unit for f in d.factors] == ["rpm", "mm", "mm", "mm", "mm"]
     assert d.natural.clearance.max() == 10.0  # units as typed (mm), not converted
-    api = doe.central_composite(
-        [
-            Factor("N_rpm", 150, 250, "rpm"),
-            Factor("clearance", 2, 10, "mm"),
-            Factor("D_screw", 70, 85, "mm"),
-            Factor("D_shaft", 20, 35, "mm"),
-            Factor("pitch", 75, 90, "mm"),
-        ],
-        alpha=2,
-        placement="inscribed",
-        generators=["E=ABCD"],
-        center=1,
-        factorial_level=0.284,
-    )
+    api = doe.central_composite(seed004_factors(), **SEED004_CCD)
     assert d.equals(api)
 
 

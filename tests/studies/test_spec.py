@@ -1,10 +1,12 @@
 import math
 
 import pytest
+from seed_data import SPEED_CLEARANCE_FACTORS_TOML
 
 from studies._spec import SpecError, parse_spec
 
-VALID = """
+VALID = (
+    """
 name = "demo"
 description = "two factors"
 fidelity = "smoke"
@@ -28,20 +30,9 @@ wall_friction = 0.6
 speed_rpm = 200
 fill_level = 0.5
 
-[[factors]]
-name = "speed_rpm"
-field = "operating.speed_rpm"
-low = 150
-high = 250
-unit = "rpm"
-
-[[factors]]
-name = "clearance"
-field = "geometry.clearance"
-low = 2
-high = 10
-unit = "mm"
-
+"""
+    + SPEED_CLEARANCE_FACTORS_TOML
+    + """
 [design]
 type = "ccd"
 alpha = "face"
@@ -60,6 +51,7 @@ high = 5.7
 [confirmation]
 enabled = true
 """
+)
 
 
 def test_valid_spec_converts_lengths_once():

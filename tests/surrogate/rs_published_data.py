@@ -9,6 +9,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import pandas as pd
+import seed_data
 
 
 @dataclass(frozen=True)
@@ -124,44 +125,11 @@ MBT_FACTORS = [Factor("Time", 4, 20, "h"), Factor("Temp", 220, 280, "degC")]
 
 
 # Seed 004 Table 2: the 27-run CCD (natural units: N rpm, clearance/D_screw/D_shaft/pitch mm).
-SEED004_TABLE2 = np.array(
-    [
-        [200.0, 6.0, 77.5, 27.5, 75.0],
-        [214.2, 4.9, 75.4, 25.4, 80.4],
-        [185.8, 7.1, 75.4, 25.4, 80.4],
-        [185.8, 4.9, 79.6, 25.4, 80.4],
-        [214.2, 7.1, 79.6, 25.4, 80.4],
-        [185.8, 4.9, 75.4, 29.6, 80.4],
-        [214.2, 7.1, 75.4, 29.6, 80.4],
-        [214.2, 4.9, 79.6, 29.6, 80.4],
-        [185.8, 7.1, 79.6, 29.6, 80.4],
-        [200.0, 6.0, 77.5, 20.0, 82.5],
-        [200.0, 6.0, 70.0, 27.5, 82.5],
-        [200.0, 2.0, 77.5, 27.5, 82.5],
-        [150.0, 6.0, 77.5, 27.5, 82.5],
-        [200.0, 6.0, 77.5, 27.5, 82.5],
-        [250.0, 6.0, 77.5, 27.5, 82.5],
-        [200.0, 10.0, 77.5, 27.5, 82.5],
-        [200.0, 6.0, 85.0, 27.5, 82.5],
-        [200.0, 6.0, 77.5, 35.0, 82.5],
-        [185.8, 4.9, 75.4, 25.4, 84.6],
-        [214.2, 7.1, 75.4, 25.4, 84.6],
-        [214.2, 4.9, 79.6, 25.4, 84.6],
-        [185.8, 7.1, 79.6, 25.4, 84.6],
-        [214.2, 4.9, 75.4, 29.6, 84.6],
-        [185.8, 7.1, 75.4, 29.6, 84.6],
-        [185.8, 4.9, 79.6, 29.6, 84.6],
-        [214.2, 7.1, 79.6, 29.6, 84.6],
-        [200.0, 6.0, 77.5, 27.5, 90.0],
-    ]
-)
+SEED004_TABLE2 = np.array(seed_data.SEED004_TABLE2[:, 6:])  # a writable copy
 SEED004_NAMES = ["N", "clearance", "D_screw", "D_shaft", "pitch"]
 SEED004_FACTORS = [
-    Factor("N", 150, 250, "rpm"),
-    Factor("clearance", 2, 10, "mm"),
-    Factor("D_screw", 70, 85, "mm"),
-    Factor("D_shaft", 20, 35, "mm"),
-    Factor("pitch", 75, 90, "mm"),
+    Factor(name, low, high, unit)
+    for name, (_, low, high, unit) in zip(SEED004_NAMES, seed_data.SEED004_RANGES, strict=True)
 ]
 
 # Seed 004 eq. (7), mass flow [t/h] in natural units, A..E = N, clearance, D_screw, D_shaft, pitch.
