@@ -19,7 +19,13 @@ import pandas as pd
 from scipy import stats
 
 from ._coding import FactorCoding
-from ._response_surface import INTERVALS, OutOfRangeWarning, _as_frame, _numeric_column
+from ._response_surface import (
+    INTERVALS,
+    OutOfRangeWarning,
+    _as_frame,
+    _numeric_column,
+    _prediction_inputs,
+)
 from ._results import Prediction
 
 
@@ -65,26 +71,11 @@ class _Surrogate:
 
     @staticmethod
     def _read(path, model_type: str):
-        from ._model_file import read_document
+        from ._model_file import read_model_document, stored_factors
 
-        doc = read_document(path)
-        if doc.get("model_type") != model_type:
-            raise ValueError(
-                f"model file {path} model_type must be {model_type!r}, got "
-                f"{doc.get('model_type')!r}"
-            )
+        doc = read_model_document(path, model_type)
         try:
-            factors = [
-                FactorCoding(
-                    name=f["name"],
-                    centre=float(f["centre"]),
-                    half_range=float(f["half_range"]),
-                    low=float(f["low"]),
-                    high=float(f["high"]),
-                    unit=f.get("unit"),
-                )
-                for f in doc["factors"]
-            ]
+            factors = stored_factors(doc)
             data = pd.DataFrame(doc["data"]["rows"], columns=doc["data"]["columns"])
             response = doc["response"]["name"]
         except (KeyError, TypeError) as exc:
@@ -102,27 +93,7 @@ class _Surrogate:
     def _inputs(self, X) -> np.ndarray:
         self._check_fitted()
         names = self.factor_names_
-        if isinstance(X, (pd.DataFrame, Mapping)):
-            if isinstance(X, Mapping) and all(np.ndim(v) == 0 for v in X.values()):
-                X = pd.DataFrame([dict(X)])
-            frame = pd.DataFrame(X)
-            missing = [n for n in names if n not in frame.columns]
-            if missing:
-                raise ValueError(
-                    f"prediction inputs must include factors {names}, missing {missing}"
-                )
-            natural = np.column_stack([_numeric_column(frame, n, "factor") for n in names])
-        else:
-            natural = np.asarray(X, dtype=float)
-            if natural.ndim == 1:
-                natural = natural.reshape(-1, 1) if len(names) == 1 else natural.reshape(1, -1)
-            if natural.ndim != 2 or natural.shape[1] != len(names):
-                raise ValueError(
-                    f"prediction inputs must have shape (n, {len(names)}) in the "
-                    f"factor order {names}, got {np.shape(X)}"
-                )
-            if not np.all(np.isfinite(natural)):
-                raise ValueError("prediction inputs must be finite, got NaN or inf")
+        natural, _ = _prediction_inputs(X, names)
         span = self.data_max_ - self.data_min_
         tol = 1e-9 * np.where(span > 0, span, 1.0)
         out = (natural < self.data_min_ - tol) | (natural > self.data_max_ + tol)

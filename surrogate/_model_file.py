@@ -128,31 +128,54 @@ def read_document(path) -> dict:
     return doc
 
 
+def read_model_document(path, model_type: str) -> dict:
+    """:func:`read_document`, and check that the file holds a `model_type` model.
+
+    Raises
+    ------
+    ValueError
+        As :func:`read_document`, or if the file's ``model_type`` is another.
+    """
+    doc = read_document(path)
+    if doc.get("model_type") != model_type:
+        raise ValueError(
+            f"model file {path} model_type must be {model_type!r}, got {doc.get('model_type')!r}"
+        )
+    return doc
+
+
+def stored_factors(doc: dict) -> list:
+    """The factor codings of a model file's ``"factors"`` (list of FactorCoding).
+
+    Raises
+    ------
+    KeyError, TypeError
+        A missing or malformed field (callers report it with the file name).
+    """
+    from ._coding import FactorCoding
+
+    return [
+        FactorCoding(
+            name=f["name"],
+            centre=float(f["centre"]),
+            half_range=float(f["half_range"]),
+            low=float(f["low"]),
+            high=float(f["high"]),
+            unit=f.get("unit"),
+        )
+        for f in doc["factors"]
+    ]
+
+
 def read_response_surface(path):
     """Rebuild a fitted ResponseSurface from a model file (refit from the stored runs)."""
     import pandas as pd
 
-    from ._coding import FactorCoding
     from ._response_surface import ResponseSurface
 
-    doc = read_document(path)
-    if doc.get("model_type") != "response_surface":
-        raise ValueError(
-            f"model file {path} model_type must be 'response_surface', got "
-            f"{doc.get('model_type')!r}"
-        )
+    doc = read_model_document(path, "response_surface")
     try:
-        factors = [
-            FactorCoding(
-                name=f["name"],
-                centre=float(f["centre"]),
-                half_range=float(f["half_range"]),
-                low=float(f["low"]),
-                high=float(f["high"]),
-                unit=f.get("unit"),
-            )
-            for f in doc["factors"]
-        ]
+        factors = stored_factors(doc)
         terms = [t["name"] for t in doc["terms"]]
         data = pd.DataFrame(doc["data"]["rows"], columns=doc["data"]["columns"])
         blocks = doc["blocks"]["column"] if doc.get("blocks") else None

@@ -774,6 +774,21 @@ def _branches(goal: Goal) -> list[tuple[float, float, float]]:
     return []  # InRange: d is 0 or 1, handled as two plain constraints
 
 
+def _last_values_and_jacobian(problem: _Problem, p: int):
+    """``v -> problem.values_and_jacobian(v[:p])``, remembering the last z: SLSQP asks every
+    constraint in turn at the same point."""
+    cache = {}
+
+    def y_jac(v):
+        key = v[:p].tobytes()
+        if key not in cache:
+            cache.clear()
+            cache[key] = problem.values_and_jacobian(v[:p])
+        return cache[key]
+
+    return y_jac
+
+
 def _refine_exact(problem: _Problem, z0: np.ndarray) -> np.ndarray:
     """Phase 2: maximise the exact log-D as a smooth epigraph problem.
 
@@ -792,14 +807,7 @@ def _refine_exact(problem: _Problem, z0: np.ndarray) -> np.ndarray:
     weights = np.array([problem.goals[r].importance for r in graded]) / problem.importance_total
     row = {r: i for i, r in enumerate(responses)}
 
-    cache = {}
-
-    def y_jac(v):
-        key = v[:p].tobytes()
-        if key not in cache:
-            cache.clear()
-            cache[key] = problem.values_and_jacobian(v[:p])
-        return cache[key]
+    y_jac = _last_values_and_jacobian(problem, p)
 
     constraints = _region_constraints(problem, m)
     for r in graded:
@@ -869,14 +877,7 @@ def _refine_miss(problem: _Problem, z0: np.ndarray) -> np.ndarray:
     responses = list(problem.goals)
     p, m = len(z0), len(responses)
     weights = np.array([problem.goals[r].importance for r in responses]) / problem.importance_total
-    cache = {}
-
-    def y_jac(v):
-        key = v[:p].tobytes()
-        if key not in cache:
-            cache.clear()
-            cache[key] = problem.values_and_jacobian(v[:p])
-        return cache[key]
+    y_jac = _last_values_and_jacobian(problem, p)
 
     constraints = _region_constraints(problem, m)
     for i, r in enumerate(responses):

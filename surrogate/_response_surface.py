@@ -74,6 +74,37 @@ def _numeric_column(frame: pd.DataFrame, name: str, role: str) -> np.ndarray:
     return values
 
 
+def _prediction_inputs(X, names: list[str]) -> tuple[np.ndarray, pd.DataFrame | None]:
+    """Natural prediction inputs (m, k) in the factor order `names`, and the frame they came from.
+
+    X is a DataFrame or a mapping of columns (a mapping of scalars is one point), whose
+    factor columns must be numeric and finite, or an array (m, k) in factor order (1-D: one
+    point, or m points of a one-factor model). The frame is None for an array.
+    """
+    if isinstance(X, (pd.DataFrame, Mapping)):
+        if isinstance(X, pd.DataFrame):
+            frame = X
+        elif all(np.ndim(v) == 0 for v in X.values()):
+            frame = pd.DataFrame([dict(X)])
+        else:
+            frame = pd.DataFrame(dict(X))
+        missing = [n for n in names if n not in frame.columns]
+        if missing:
+            raise ValueError(f"prediction inputs must include factors {names}, missing {missing}")
+        return np.column_stack([_numeric_column(frame, n, "factor") for n in names]), frame
+    natural = np.asarray(X, dtype=float)
+    if natural.ndim == 1:  # one point, or n points of a one-factor model
+        natural = natural.reshape(-1, 1) if len(names) == 1 else natural.reshape(1, -1)
+    if natural.ndim != 2 or natural.shape[1] != len(names):
+        raise ValueError(
+            f"prediction inputs must have shape (n, {len(names)}) in the "
+            f"factor order {names}, got {np.shape(X)}"
+        )
+    if not np.all(np.isfinite(natural)):
+        raise ValueError("prediction inputs must be finite, got NaN or inf")
+    return natural, None
+
+
 def _fmt(value: float, digits: int) -> str:
     return f"{value:.{digits}g}"
 
@@ -475,34 +506,10 @@ class ResponseSurface:
     # ------------------------------------------------------------------ prediction
     def _design_rows(self, X, *, warn: bool = True) -> tuple[np.ndarray, np.ndarray]:
         """Model-matrix rows and natural inputs (m, k) for prediction inputs."""
-        names = self.factor_names_
+        natural, frame = _prediction_inputs(X, self.factor_names_)
         block_values = None
-        if isinstance(X, (pd.DataFrame, Mapping)):
-            if isinstance(X, pd.DataFrame):
-                frame = X
-            elif all(np.ndim(v) == 0 for v in X.values()):
-                frame = pd.DataFrame([dict(X)])
-            else:
-                frame = pd.DataFrame(dict(X))
-            missing = [n for n in names if n not in frame.columns]
-            if missing:
-                raise ValueError(
-                    f"prediction inputs must include factors {names}, missing {missing}"
-                )
-            natural = np.column_stack([_numeric_column(frame, n, "factor") for n in names])
-            if self.blocks_ is not None and self.blocks_ in frame.columns:
-                block_values = frame[self.blocks_].astype(str).to_numpy()
-        else:
-            natural = np.asarray(X, dtype=float)
-            if natural.ndim == 1:  # one point, or n points of a one-factor model
-                natural = natural.reshape(-1, 1) if len(names) == 1 else natural.reshape(1, -1)
-            if natural.ndim != 2 or natural.shape[1] != len(names):
-                raise ValueError(
-                    f"prediction inputs must have shape (n, {len(names)}) in the "
-                    f"factor order {names}, got {np.shape(X)}"
-                )
-            if not np.all(np.isfinite(natural)):
-                raise ValueError("prediction inputs must be finite, got NaN or inf")
+        if frame is not None and self.blocks_ is not None and self.blocks_ in frame.columns:
+            block_values = frame[self.blocks_].astype(str).to_numpy()
         if warn:
             self._warn_out_of_range(natural)
         coded = np.column_stack([c.code(natural[:, i]) for i, c in enumerate(self.factors_)])
