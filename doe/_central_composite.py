@@ -24,6 +24,16 @@ Order = Literal["standard", "sorted"]
 ORDERS: tuple[str, ...] = get_args(Order)
 
 
+def _number(value, rule: str) -> float:
+    """`value` as a float if it is a number (not a bool), else ValueError "<rule>, got <value>"."""
+    if not isinstance(value, bool):
+        try:
+            return float(value)
+        except (TypeError, ValueError):
+            pass
+    raise ValueError(f"{rule}, got {value!r}")
+
+
 def axial_distance(
     alpha,
     *,
@@ -73,14 +83,7 @@ def axial_distance(
             return math.sqrt(f * (2 * k + n_center_axial) / (2.0 * (f + n_center_cube)))
         n = f + 2 * k + n_center_cube + n_center_axial
         return math.sqrt((math.sqrt(f * n) - f) / 2.0)
-    if isinstance(alpha, bool):
-        raise ValueError(f"alpha must be one of {', '.join(ALPHA_RULES)} or a number, got {alpha}")
-    try:
-        value = float(alpha)
-    except (TypeError, ValueError):
-        raise ValueError(
-            f"alpha must be one of {', '.join(ALPHA_RULES)} or a number, got {alpha!r}"
-        ) from None
+    value = _number(alpha, f"alpha must be one of {', '.join(ALPHA_RULES)} or a number")
     if not math.isfinite(value) or value <= 0:
         raise ValueError(f"alpha must be a finite number > 0, got {alpha!r}")
     return value
@@ -254,14 +257,7 @@ def central_composite(
             raise ValueError(
                 f"factorial_level needs placement 'inscribed', got placement {placement!r}"
             )
-        if isinstance(factorial_level, bool):
-            raise ValueError(f"factorial_level must be in (0, 1], got {factorial_level!r}")
-        try:
-            level = float(factorial_level)
-        except (TypeError, ValueError):
-            raise ValueError(
-                f"factorial_level must be in (0, 1], got {factorial_level!r}"
-            ) from None
+        level = _number(factorial_level, "factorial_level must be in (0, 1]")
         if not (0.0 < level <= 1.0):
             raise ValueError(f"factorial_level must be in (0, 1], got {factorial_level!r}")
         if a <= 1.0:
