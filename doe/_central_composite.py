@@ -89,6 +89,15 @@ def axial_distance(
     return value
 
 
+def axial_points(k: int, a: float) -> np.ndarray:
+    """The 2k axial runs (2k, k) in standard order: -a and +a on each factor in turn."""
+    axial = np.zeros((2 * k, k))
+    for i in range(k):
+        axial[2 * i, i] = -a
+        axial[2 * i + 1, i] = a
+    return axial
+
+
 def _block_words(k: int, base: list[int], words, n_blocks: int) -> list[int]:
     """Block generator words splitting the cube into `n_blocks` blocks, confounding with
     blocks no main effect or two-factor interaction (nor any of their aliases)."""
@@ -279,10 +288,7 @@ def central_composite(
         for j, w in enumerate(block_words):
             col = np.prod(np.where((w >> np.arange(k)) & 1, cube, 1.0), axis=1)
             cube_block += (col > 0).astype(int) << j
-    axial = np.zeros((2 * k, k))
-    for i in range(k):
-        axial[2 * i, i] = -a
-        axial[2 * i + 1, i] = a
+    axial = axial_points(k, a)
 
     # one replicate: list of (points, point types, block) portions in standard order
     portions = []

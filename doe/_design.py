@@ -720,7 +720,7 @@ class Design:
                     raise ValueError(f"center must be an integer >= 0, got {center!r}")
                 if not self._coding.is_identity:
                     raise ValueError("augment 'axial' needs a design in factor coding")
-                from ._central_composite import axial_distance
+                from ._central_composite import axial_distance, axial_points
 
                 n_center_old = int(np.sum(self._point_type == "center"))
                 a = axial_distance(
@@ -731,11 +731,7 @@ class Design:
                     n_center_axial=center,
                     blocked=new_block,
                 )
-                axial = np.zeros((2 * k, k))
-                for i in range(k):
-                    axial[2 * i, i] = -a
-                    axial[2 * i + 1, i] = a
-                new_pts = np.vstack([axial, np.zeros((center, k))])
+                new_pts = np.vstack([axial_points(k, a), np.zeros((center, k))])
                 new_type = np.array(["axial"] * (2 * k) + ["center"] * center, dtype=object)
                 new_blk = np.full(len(new_pts), next_block if new_block else 1, dtype=int)
                 meta.update(
