@@ -283,14 +283,7 @@ class GaussianProcess(_Surrogate):
         )
         sd = np.sqrt(var)
         z = float(stats.norm.ppf(0.5 + level / 2.0))
-        return Prediction(
-            mean=mean,
-            lower=mean - z * sd,
-            upper=mean + z * sd,
-            interval=interval,
-            level=float(level),
-            std=sd,
-        )
+        return Prediction.symmetric(mean, sd, z, interval, level)
 
     def __repr__(self) -> str:
         return f"GaussianProcess(kernel={self.kernel!r})"

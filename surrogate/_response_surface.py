@@ -581,14 +581,7 @@ class ResponseSurface:
         var = var_mean + (self.s_**2 if interval == "prediction" else 0.0)
         std = np.sqrt(np.clip(var, 0.0, None))
         tq = float(stats.t.ppf(0.5 + level / 2.0, self.df_resid_))
-        return Prediction(
-            mean=mean,
-            lower=mean - tq * std,
-            upper=mean + tq * std,
-            interval=interval,
-            level=float(level),
-            std=std,
-        )
+        return Prediction.symmetric(mean, std, tq, interval, level)
 
     def _predict_coded(self, coded: np.ndarray) -> np.ndarray:
         """Mean response (average over blocks) at coded points (m, k)."""

@@ -45,6 +45,20 @@ class Prediction:
     level: float | None = None
     std: np.ndarray | None = None
 
+    @classmethod
+    def symmetric(
+        cls, mean: np.ndarray, std: np.ndarray, quantile: float, interval: str, level: float
+    ) -> Prediction:
+        """The interval ``mean -+ quantile * std`` (a normal or t quantile at `level`)."""
+        return cls(
+            mean=mean,
+            lower=mean - quantile * std,
+            upper=mean + quantile * std,
+            interval=interval,
+            level=float(level),
+            std=std,
+        )
+
     def to_dict(self) -> dict:
         """Plain-Python form (lists), JSON-ready."""
         return {
