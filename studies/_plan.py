@@ -27,6 +27,8 @@ DESIGN_GENERATORS = {
     "pb": "plackett_burman",
     "lhs": "latin_hypercube",
     "ofat": "one_factor_at_a_time",
+    "grid": "level_grid",
+    "crossed": "crossed",
 }
 
 
@@ -71,22 +73,45 @@ def doe_factors(spec: StudySpec) -> list:
 
 
 def make_design(spec: StudySpec):
-    """Run the design generator named by `[design] type` with the table's other options."""
+    """Run the design generator named by `[design] type` with the table's other options.
+
+    A crossed design runs its inner and outer parts' generators on their own factors
+    (`[design.inner]`, `[design.outer]`) and crosses them (`doe.crossed`)."""
     import doe
 
-    options = {k: v for k, v in spec.design.items() if k != "type"}
-    generator = getattr(doe, DESIGN_GENERATORS[spec.design["type"]])
+    if spec.design["type"] != "crossed":
+        return _generate(doe_factors(spec), spec.design, "design")
+    by_name = {f.name: f for f in doe_factors(spec)}
+    inner, outer = (
+        _generate(
+            [by_name[n] for n in spec.design[part]["factors"]],
+            {k: v for k, v in spec.design[part].items() if k != "factors"},
+            f"design.{part}",
+        )
+        for part in ("inner", "outer")
+    )
+    try:
+        return doe.crossed(inner, outer)
+    except ValueError as exc:
+        raise SpecError(f"design: {exc}") from None
+
+
+def _generate(factors: list, table, where: str):
+    import doe
+
+    options = {k: v for k, v in table.items() if k != "type"}
+    generator = getattr(doe, DESIGN_GENERATORS[table["type"]])
     accepted = inspect.signature(generator).parameters
     for key in options:
         if key not in accepted:
             allowed = ", ".join(p for p in accepted if p != "factors")
             raise SpecError(
-                f"unknown key design.{key} for type {spec.design['type']!r}; allowed: {allowed}"
+                f"unknown key {where}.{key} for type {table['type']!r}; allowed: {allowed}"
             )
     try:
-        return generator(doe_factors(spec), **options)
+        return generator(factors, **options)
     except ValueError as exc:
-        raise SpecError(f"design: {exc}") from None
+        raise SpecError(f"{where}: {exc}") from None
 
 
 def point_inputs(spec: StudySpec, natural: Mapping[str, float], seed: int) -> dict:

@@ -17,7 +17,8 @@ import pandas as pd  # noqa: E402
 
 from studies._analysis import StudyAnalysis  # noqa: E402
 from studies._html import HtmlDocument  # noqa: E402
-from studies._spec import StudySpec  # noqa: E402
+from studies._normalise import add_normalised, sweeps  # noqa: E402
+from studies._spec import StudySpec, baseline_design, outer_factors  # noqa: E402
 
 log = logging.getLogger("screwdoe.report")
 
@@ -49,9 +50,12 @@ def write_report(
     figures = out_dir / "figures"
     figures.mkdir(parents=True, exist_ok=True)
     doc = HtmlDocument(title=f"screwdoe study: {spec.name}")
+    points = add_normalised(spec, points)
     _summary(doc, spec, points)
     _design(doc, spec, points)
     _results(doc, spec, points)
+    if baseline_design(spec.design):
+        _sensitivity(doc, spec, analysis, points, figures)
     for response in spec.responses:
         _response(doc, analysis.fits[response.name], figures, analysis)
     _optimisation(doc, spec, analysis, figures)
@@ -67,9 +71,7 @@ def _summary(doc: HtmlDocument, spec: StudySpec, points: pd.DataFrame) -> None:
     done = int((points["status"] == "done").sum()) if len(points) else 0
     failed = points[points["status"] != "done"] if len(points) else points
     rows = {
-        "design": spec.design["type"]
-        + ", "
-        + ", ".join(f"{k}={v}" for k, v in spec.design.items() if k != "type"),
+        "design": _design_text(spec.design),
         "factors": ", ".join(
             f"{f.name} [{f.low:g}, {f.high:g}] {f.unit or ''}".strip() for f in spec.factors
         ),
@@ -89,6 +91,27 @@ def _summary(doc: HtmlDocument, spec: StudySpec, points: pd.DataFrame) -> None:
         doc.table(failed[cols], index=False, caption="Points without a result")
 
 
+def _design_text(design) -> str:
+    """The `[design]` table in words, e.g. "ccd, alpha=2" or "crossed: inner ofat (...) x
+    outer grid (...)"."""
+
+    def value(v) -> str:
+        if isinstance(v, dict):
+            return "{" + ", ".join(f"{k}: {value(x)}" for k, x in v.items()) + "}"
+        if isinstance(v, list):
+            return "[" + ", ".join(value(x) for x in v) + "]"
+        return f"{v:g}" if isinstance(v, float) else str(v)
+
+    if design["type"] == "crossed":
+        inner, outer = design["inner"], design["outer"]
+        return (
+            f"crossed: inner {_design_text(inner)} x outer {_design_text(outer)}, every inner "
+            "run at every outer run"
+        )
+    options = [f"{k}={value(v)}" for k, v in design.items() if k != "type"]
+    return design["type"] + (f" ({'; '.join(options)})" if options else "")
+
+
 def _design(doc: HtmlDocument, spec: StudySpec, points: pd.DataFrame) -> None:
     doc.heading("Design")
     names = [f.name for f in spec.factors]
@@ -105,13 +128,133 @@ def _results(doc: HtmlDocument, spec: StudySpec, points: pd.DataFrame) -> None:
     cols = ["design_index", "status"]
     for r in spec.responses:
         cols += [c for c in (r.name, f"{r.name}_stderr") if c in points]
+        if r.normalise:
+            n = r.normalised_name
+            cols += [c for c in (n, f"{n}_stderr") if c in points]
     if "wall_time" in points:
         cols.append("wall_time")
-    doc.table(
-        points[cols],
-        index=False,
-        caption="Responses with batch-means standard errors; wall time in s",
+    caption = "Responses with batch-means standard errors; wall time in s"
+    if any(r.normalise for r in spec.responses):
+        caption += "; <name>_norm: divided by the baseline point " + _baseline_phrase(spec)
+    doc.table(points[cols], index=False, caption=caption)
+
+
+def _baseline_phrase(spec: StudySpec) -> str:
+    outer = outer_factors(spec.design)
+    return f"at the same {', '.join(outer)}" if outer else "(one baseline for all points)"
+
+
+def _sensitivity(
+    doc: HtmlDocument, spec: StudySpec, analysis: StudyAnalysis, points, figures: Path
+) -> None:
+    """One-factor-at-a-time sensitivity: each swept factor's effect at every operating point
+    (seed 002 Figs. 3 and 4), normalised where the spec asks."""
+    doc.heading("Sensitivity (one factor at a time)")
+    outer = [n for n in outer_factors(spec.design) if n in points]
+    if outer:
+        doc.paragraph(
+            f"Every material setting was run at every combination of {', '.join(outer)}; "
+            "each panel moves one factor away from the baseline with the others held there, one "
+            "line per operating point. These main-effect curves per operating point are what "
+            "the design supports."
+        )
+    note = _estimability_note(spec, analysis)
+    if note:
+        doc.paragraph(note, "note")
+    swept = sweeps(spec, points)
+    if not swept:
+        doc.paragraph("No finished baseline and sweep points yet.", "note")
+        return
+    for response in spec.responses:
+        column = response.normalised_name if response.normalise else response.name
+        if column not in points:
+            continue
+        label = (
+            f"{response.name} / baseline {_baseline_phrase(spec)}"
+            if response.normalise
+            else f"{response.name}{f' [{response.unit}]' if response.unit else ''}"
+        )
+        table = _sweep_table(swept, column, outer)
+        doc.table(table, caption=f"{label}: one factor at a time")
+        path = figures / f"sensitivity_{response.name}.png"
+        _sweep_plot(spec, swept, column, outer, label, path)
+        doc.figure(path, f"{label}: each factor alone, one line per operating point")
+
+
+def _estimability_note(spec: StudySpec, analysis: StudyAnalysis) -> str | None:
+    """Say whether a full quadratic surface can be fitted to this design (an OFAT inner array
+    cannot estimate the interactions of its own factors)."""
+    import surrogate
+    from studies._plan import doe_factors
+
+    data = analysis.data
+    response = next((r.name for r in spec.responses if r.name in data), None)
+    if response is None or not len(data):
+        return None
+    usable = data.dropna(subset=[response])
+    try:
+        surrogate.ResponseSurface("quadratic").fit(
+            usable, response=response, factors=doe_factors(spec)
+        )
+    except ValueError as exc:
+        return f"A quadratic response surface is not estimable from this design: {exc}"
+    return None
+
+
+def _group_label(key, outer) -> str:
+    return ", ".join(f"{n}={v:g}" for n, v in zip(outer, key, strict=True)) or "all"
+
+
+def _sweep_table(swept: dict, column: str, outer: list) -> pd.DataFrame:
+    rows = []
+    for name, frame in swept.items():
+        for _, row in frame.iterrows():
+            key = tuple(float(row[n]) for n in outer)
+            rows.append(
+                {
+                    "factor": name,
+                    "level": float(row[name]),
+                    "operating point": _group_label(key, outer),
+                    "value": row[column],
+                }
+            )
+    table = pd.DataFrame(rows).pivot_table(
+        index=["factor", "level"], columns="operating point", values="value", sort=False
     )
+    table.columns.name = None
+    return table
+
+
+def _sweep_plot(spec, swept: dict, column: str, outer: list, label: str, path: Path) -> None:
+    import matplotlib.pyplot as plt
+
+    units = {f.name: f.unit for f in spec.factors}
+    n = len(swept)
+    cols = min(n, 3)
+    rows = -(-n // cols)
+    fig, axes = plt.subplots(rows, cols, figsize=(4.2 * cols, 3.2 * rows), squeeze=False)
+    for ax, (name, frame) in zip(axes.flat, swept.items(), strict=False):
+        groups = frame.groupby(outer, sort=True) if outer else [((), frame)]
+        for key, group in groups:
+            key = key if isinstance(key, tuple) else (key,)
+            ax.plot(group[name], group[column], marker="o", label=_group_label(key, outer))
+        unit = f" [{units[name]}]" if units.get(name) else ""
+        ax.set_xlabel(f"{name}{unit}")
+        ax.set_ylabel(column)
+        ax.grid(True, alpha=0.3)
+    for ax in list(axes.flat)[n:]:
+        ax.set_visible(False)
+    handles, labels = axes.flat[0].get_legend_handles_labels()
+    height = fig.get_size_inches()[1]
+    bottom = 0.0
+    if len(labels) > 1:
+        ncol = min(len(labels), 3)
+        fig.legend(handles, labels, loc="lower center", ncol=ncol, fontsize=8, frameon=False)
+        bottom = (0.25 * -(-len(labels) // ncol) + 0.1) / height
+    fig.suptitle(label, fontsize=10)
+    fig.tight_layout(rect=(0, bottom, 1, 0.95))
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
 
 
 def _response(doc: HtmlDocument, fit, figures: Path, analysis: StudyAnalysis) -> None:

@@ -53,7 +53,10 @@ RESPONSE_FIELDS = (
     "volumetric_efficiency",
     "specific_energy",
 )
-DESIGN_TYPES = ("ccd", "bbd", "ff", "frac", "pb", "lhs", "ofat")
+DESIGN_TYPES = ("ccd", "bbd", "ff", "frac", "pb", "lhs", "ofat", "grid", "crossed")
+#: design types that may be the inner or outer part of a crossed design
+PART_TYPES = DESIGN_TYPES[:-1]
+NORMALISATIONS = ("baseline",)
 MODES = ("periodic", "full")
 FIDELITIES = ("smoke", "quick", "paper")
 SURROGATES = ("linear", "interaction", "quadratic", "cubic", "gp", "rbf", "power-law")
@@ -107,6 +110,12 @@ class ResponseSpec:
     unit: str | None = None
     surrogate: str = "quadratic"
     reduce: bool = False
+    normalise: str | None = None  # "baseline": divided by the baseline point's value
+
+    @property
+    def normalised_name(self) -> str:
+        """Column name of the normalised response."""
+        return f"{self.name}_norm"
 
 
 @dataclass(frozen=True)
@@ -194,8 +203,8 @@ def parse_spec(text: str, *, source: str = "<spec>") -> StudySpec:
     material = _material(raw["material"])
     operating = _operating(raw.get("operating", {}))
     factors = _factors(raw["factors"])
-    design = _design(raw["design"], len(factors))
-    responses = _responses(raw["responses"])
+    design = _design(raw["design"], factors)
+    responses = _responses(raw["responses"], design)
     goals = _goals(raw.get("goals", []), {r.name for r in responses})
     confirmation = _confirmation(raw.get("confirmation", {}))
     if confirmation and not goals:
@@ -316,15 +325,76 @@ def _factors(items) -> tuple[FactorSpec, ...]:
     return tuple(out)
 
 
-def _design(table, n_factors: int) -> dict:
+def _design(table, factors: tuple[FactorSpec, ...]) -> dict:
     _check_table("design", table)
     if "type" not in table:
         raise SpecError(f"design.type is required (one of {', '.join(DESIGN_TYPES)})")
     _check_choice("design.type", table["type"], DESIGN_TYPES)
-    return dict(table)
+    if table["type"] != "crossed":
+        return dict(table)
+    _check_keys("design", table, {"type", "inner", "outer"}, required=("inner", "outer"))
+    names = [f.name for f in factors]
+    parts: dict[str, Any] = {}
+    for part in ("inner", "outer"):
+        where = f"design.{part}"
+        sub = table[part]
+        _check_table(where, sub)
+        if "type" not in sub:
+            raise SpecError(f"{where}.type is required (one of {', '.join(PART_TYPES)})")
+        _check_choice(f"{where}.type", sub["type"], PART_TYPES)
+        sub = dict(sub)
+        if "factors" in sub:
+            listed = sub["factors"]
+            if not isinstance(listed, list) or not listed:
+                raise SpecError(f"{where}.factors must be a non-empty list of factor names")
+            for name in listed:
+                if name not in names:
+                    raise SpecError(
+                        f"{where}.factors must name [[factors]] ({', '.join(names)}), got {name!r}"
+                    )
+        parts[part] = sub
+    outer, inner = parts["outer"], parts["inner"]
+    if "factors" not in outer:
+        levels = outer.get("levels")
+        if not isinstance(levels, Mapping):
+            raise SpecError(
+                "design.outer.factors is required (the operating factors of the outer array) "
+                "unless design.outer.levels is a table naming them"
+            )
+        outer["factors"] = list(levels)
+        for name in outer["factors"]:
+            if name not in names:
+                raise SpecError(
+                    f"design.outer.levels must name [[factors]] ({', '.join(names)}), got {name!r}"
+                )
+    if "factors" not in inner:
+        inner["factors"] = [n for n in names if n not in outer["factors"]]
+    both = [n for n in inner["factors"] if n in outer["factors"]]
+    if both:
+        raise SpecError(f"design: factor {both[0]!r} is in both design.inner and design.outer")
+    missing = [n for n in names if n not in inner["factors"] and n not in outer["factors"]]
+    if missing:
+        raise SpecError(
+            f"design: factor {missing[0]!r} is in neither design.inner nor design.outer"
+        )
+    if not inner["factors"]:
+        raise SpecError("design.inner must keep at least one factor, got none")
+    return {"type": "crossed", "inner": inner, "outer": outer}
 
 
-def _responses(table) -> tuple[ResponseSpec, ...]:
+def baseline_design(design: Mapping) -> bool:
+    """Whether the design has baseline points (one factor at a time, alone or as inner array)."""
+    if design["type"] == "ofat":
+        return True
+    return design["type"] == "crossed" and design["inner"]["type"] == "ofat"
+
+
+def outer_factors(design: Mapping) -> list[str]:
+    """The factors of a crossed design's outer array (empty for other designs)."""
+    return list(design["outer"]["factors"]) if design["type"] == "crossed" else []
+
+
+def _responses(table, design: Mapping) -> tuple[ResponseSpec, ...]:
     _check_table("responses", table)
     if not table:
         raise SpecError("responses must name at least one response")
@@ -335,7 +405,7 @@ def _responses(table) -> tuple[ResponseSpec, ...]:
         if options is True or options == {}:
             options = {}
         _check_table(where, options)
-        _check_keys(where, options, {"unit", "surrogate", "reduce"})
+        _check_keys(where, options, {"unit", "surrogate", "reduce", "normalise"})
         surrogate = _check_choice(
             f"{where}.surrogate", options.get("surrogate", "quadratic"), SURROGATES
         )
@@ -343,12 +413,22 @@ def _responses(table) -> tuple[ResponseSpec, ...]:
         if not isinstance(reduce, bool):
             raise SpecError(f"{where}.reduce must be true or false, got {reduce!r}")
         unit = options.get("unit")
+        normalise = options.get("normalise")
+        if normalise is not None:
+            _check_choice(f"{where}.normalise", normalise, NORMALISATIONS)
+            if not baseline_design(design):
+                raise SpecError(
+                    f"{where}.normalise = 'baseline' needs a design with baseline points "
+                    "(type 'ofat', or 'crossed' with an 'ofat' inner design), "
+                    f"got type {design['type']!r}"
+                )
         out.append(
             ResponseSpec(
                 name=name,
                 unit=None if unit is None else _string(f"{where}.unit", unit),
                 surrogate=surrogate,
                 reduce=reduce,
+                normalise=normalise,
             )
         )
     return tuple(out)

@@ -5,7 +5,10 @@ from __future__ import annotations
 import argparse
 
 NAME = "export-results"
-HELP = "write a study's design points and responses (with standard errors) as CSV"
+HELP = (
+    "write a study's design points and responses (with standard errors, and normalised "
+    "responses where the spec asks) as CSV"
+)
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -17,10 +20,19 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args) -> int:
+    from studies._normalise import add_normalised
+    from studies._spec import parse_spec
     from studies._store import RunStore
 
     with RunStore(args.directory, readonly=True) as store:
         frame = store.points_frame(None if args.all else "design")
+        study = store.study()
+    if study is not None and len(frame):
+        spec = parse_spec(study["spec_text"], source=str(args.directory))
+        design = frame[frame["role"] == "design"]
+        normalised = add_normalised(spec, design)
+        for column in normalised.columns.difference(frame.columns):
+            frame[column] = normalised[column]  # aligned on the index; confirmation rows NaN
     frame.to_csv(args.csv, index=False)
     print(f"{len(frame)} points written to {args.csv}")
     return 0

@@ -32,3 +32,45 @@ def test_concrete_batch_times_follow_seed_000():
         0.06,
         0.024,
     )
+
+
+def test_limestone_sensitivity_crosses_seed_002_ofat_with_every_speed_and_fill():
+    spec = load_spec(next(p for p in SPECS if p.stem == "limestone-sensitivity"))
+    assert spec.mode == "periodic"
+    assert {r.name: r.normalise for r in spec.responses} == {
+        "mass_flow": "baseline",
+        "power": "baseline",
+    }
+    plan = plan_study(spec)
+    frame = plan.natural_frame()
+    # inner: 1 baseline + 2 + 2 + 3 + 2 + 2 sweep runs; outer: 3 speeds x 2 fills
+    assert len(plan.points) == 12 * 6 and frame.drop(columns="design_index").duplicated().sum() == 0
+    operating = frame.groupby(["speed_rpm", "fill_level"]).size()
+    assert operating.to_dict() == {(s, f): 12 for s in (10.0, 40.0, 80.0) for f in (0.5, 0.95)}
+    baselines = frame[frame["point_type"] == "baseline"]
+    assert len(baselines) == 6
+    base = plan.inputs[plan.points[0].key]
+    assert base["material"]["name"] == "limestone-powder"
+    # seed 002 Table 1: radius 3 mm, internal friction 0.24, external friction 0.44
+    assert base["material"]["overrides"] == {
+        "particle_radius": 0.003,
+        "friction": 0.24,
+        "wall_friction": 0.44,
+        "restitution": 0.5,
+        "rolling_friction": 0.05,
+    }
+    assert base["geometry"] == {
+        "screw_diameter": 0.16,
+        "shaft_diameter": 0.07,
+        "pitch": 0.075,
+        "length": 0.15,
+        "clearance": 0.005,
+        "housing": "tube",
+    }
+    # the baseline material equals the library's limestone (the overrides restate it)
+    from solver import materials
+    from studies._evaluate import build_material
+
+    library = materials.get("limestone-powder")
+    assert build_material(base["material"]).contacts == library.contacts
+    assert build_material(base["material"]).phases == library.phases
