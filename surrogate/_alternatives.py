@@ -11,7 +11,7 @@ from __future__ import annotations
 import copy
 import math
 import warnings
-from collections.abc import Mapping, Sequence
+from collections.abc import Mapping
 from dataclasses import dataclass
 
 import numpy as np
@@ -34,9 +34,7 @@ class _Surrogate:
 
     def _prepare(self, data, response: str, factors) -> tuple[np.ndarray, np.ndarray]:
         frame = _as_frame(data)
-        if isinstance(factors, (str, FactorCoding)) or not isinstance(factors, Sequence):
-            factors = [factors]
-        codings = [FactorCoding.from_any(f) for f in factors]
+        codings = FactorCoding.list_from_any(factors)
         names = [c.name for c in codings]
         if len(set(names)) != len(names):
             raise ValueError(f"factors must have unique names, got {names}")

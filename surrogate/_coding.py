@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import asdict, dataclass
 
 import numpy as np
@@ -50,6 +51,13 @@ class FactorCoding:
     def to_dict(self) -> dict:
         """Plain-dict form (JSON-ready)."""
         return asdict(self)
+
+    @classmethod
+    def list_from_any(cls, factors) -> list[FactorCoding]:
+        """Codings of one factor or a sequence of factors (each as in :meth:`from_any`)."""
+        if isinstance(factors, (str, FactorCoding)) or not isinstance(factors, Sequence):
+            factors = [factors]
+        return [cls.from_any(f) for f in factors]
 
     @classmethod
     def from_any(cls, factor) -> FactorCoding:

@@ -227,9 +227,7 @@ class ResponseSurface:
         frame = _as_frame(data)
         if not isinstance(response, str):
             raise ValueError(f"response must be a column name, got {response!r}")
-        if isinstance(factors, (str, FactorCoding)) or not isinstance(factors, Sequence):
-            factors = [factors]
-        codings = [FactorCoding.from_any(f) for f in factors]
+        codings = FactorCoding.list_from_any(factors)
         names = [c.name for c in codings]
         if response in names:
             raise ValueError(f"response {response!r} must not also be a factor")
