@@ -5,6 +5,10 @@ d 27.5 mm, pitch 82.5 mm, clearance 6 mm, 1000 mm, alumina abrasive) at 200 rpm,
 ``quick`` fidelity -- on one numba thread and prints one JSON line: wall time (total, engine,
 compile/cache load, setup), steps, particles, mass flow and power with their errors.
 
+``python -m benchmarks.conveyor --truncation`` runs the preset as it is (full mode: at most
+``max_pitches`` pitches simulated, torque and power scaled to the length) and the same preset
+over the whole length, and prints both and their difference in standard errors.
+
 ``python -m benchmarks.conveyor --stiffness`` runs one case twice with the particles of
 ``--fidelity``: that preset's stiffness and time step, and the paper preset's stiffness (Lommen:
 shear modulus 1e8 Pa) and time step (10 % of the Rayleigh time), and prints both results and
@@ -40,6 +44,7 @@ def _run(conveyor, fidelity, args, **extra):
     from solver import materials, simulate_conveyor
 
     t0 = time.perf_counter()
+    c0 = time.process_time()
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         res = simulate_conveyor(
@@ -52,6 +57,7 @@ def _run(conveyor, fidelity, args, **extra):
             **extra,
         )
     wall = time.perf_counter() - t0
+    cpu = time.process_time() - c0
     d = res.details
     return {
         "fidelity": res.fidelity,
@@ -60,6 +66,7 @@ def _run(conveyor, fidelity, args, **extra):
         "speed_rpm": args.speed_rpm,
         "threads": res.parameters["threads"],
         "wall_seconds": wall,
+        "cpu_seconds": cpu,
         "engine_seconds": d["engine_wall_seconds"],
         "compile_seconds": d["compile_seconds"],
         "steps": d["steps"],
@@ -75,6 +82,9 @@ def _run(conveyor, fidelity, args, **extra):
         "volumetric_efficiency": res.volumetric_efficiency,
         "power": res.power,
         "power_stderr": res.power_stderr,
+        "shear_intensity": res.shear_intensity,
+        "shear_intensity_stderr": res.shear_intensity_stderr,
+        "simulated_length_m": res.parameters["simulated_length"],
         "fill_fraction": res.fill_fraction,
         "max_overlap_ratio": d["max_overlap_ratio"],
         "warnings": sorted({str(w.message).split(":")[0] for w in caught}),
@@ -91,6 +101,9 @@ def main(argv=None) -> int:
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--fill", type=float, default=None, help="fill level (periodic: 0.5)")
     parser.add_argument("--stiffness", action="store_true", help="quick vs paper stiffness")
+    parser.add_argument(
+        "--truncation", action="store_true", help="the preset vs the same preset at full length"
+    )
     args = parser.parse_args(argv)
 
     import numba
@@ -100,24 +113,29 @@ def main(argv=None) -> int:
     extra = {}
     if args.fill is not None or args.mode == "periodic":
         extra["fill_level"] = 0.5 if args.fill is None else args.fill
-    if not args.stiffness:
+    if not (args.stiffness or args.truncation):
         print(json.dumps(_run(conveyor, args.fidelity, args, **extra)))
         return 0
     from solver import _fidelity
 
     quick = _fidelity.get(args.fidelity)
     paper = _fidelity.get("paper")
-    stiff = dataclasses.replace(
-        quick,
-        name=f"{args.fidelity}-paper-stiffness",
-        overlap_ratio=paper.overlap_ratio,
-        shear_modulus=paper.shear_modulus,
-        rayleigh_fraction=paper.rayleigh_fraction,
-    )
+    if args.stiffness:
+        label = "paper_stiffness"
+        other = dataclasses.replace(
+            quick,
+            name=f"{args.fidelity}-paper-stiffness",
+            overlap_ratio=paper.overlap_ratio,
+            shear_modulus=paper.shear_modulus,
+            rayleigh_fraction=paper.rayleigh_fraction,
+        )
+    else:
+        label = "full_length"
+        other = dataclasses.replace(quick, name=f"{args.fidelity}-full-length", max_pitches=None)
     a = _run(conveyor, quick, args, **extra)
-    b = _run(conveyor, stiff, args, **extra)
-    out = {args.fidelity: a, "paper_stiffness": b}
-    for key in ("mass_flow", "power"):
+    b = _run(conveyor, other, args, **extra)
+    out = {args.fidelity: a, label: b}
+    for key in ("mass_flow", "power", "shear_intensity"):
         err = math.hypot(a[f"{key}_stderr"], b[f"{key}_stderr"])
         out[f"{key}_relative_difference"] = (a[key] - b[key]) / b[key]
         out[f"{key}_difference_in_stderr"] = (a[key] - b[key]) / err if err > 0 else None

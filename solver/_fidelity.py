@@ -32,15 +32,32 @@ numbers for one conveyor, material and speed (recorded with every result):
   the target mass does not fit at once, the bed settles for ``settle_time`` and the free space
   is topped up, at most ``fill_rounds`` times.
 
-Resolution: ``quick`` puts 4 particle diameters across the channel. At 2.5 (six times fewer
-particles) the seed 004 screw jammed after 1.1 s at 200 rpm: two parcels stacked between shaft
-and housing in front of the flight interlocked, the bed could not shear and the kinematic flight
-drove their overlap to the engine's 20 % limit. Seed 002's own particles are 8.3 diameters
-across its channel (``paper``).
+Resolution: ``quick`` puts 2.4 particle diameters across the channel, moved out of the
+flight-rim entrapment band (clearance, 2 clearance) by :func:`clear_of_entrapment`: a parcel in
+that band is caught between the rim and the housing and driven into the housing by the
+kinematic screw. Session-1 runs at 4 and 2.5 across on the seed 004 screw (7.75 and 12.4 mm
+parcels, clearance 6 mm: both inside the widened band) stopped at the engine's 20 % overlap
+limit; at 2.4 across (12.9 mm, just above the band) a 1 m run at 200 rpm ran 10 revolutions with
+a largest overlap of 13 %. Seed 002's own particles are 8.3 diameters across its channel
+(``paper``).
 
-Design overlaps: ``quick`` 2 % at ``v_c``. At 5 % (three times fewer steps) a 1 m seed 004 run
-jammed: coarse, soft particles wedged between the kinematic flight and the bed reached the
-engine's 20 % overlap limit within half a second. ``smoke`` keeps 5 % for its short test screws.
+Meshes: ``quick`` and ``smoke`` use DEM-resolution copies of the screw and housing meshes
+(:func:`mesh_conveyor`: helix segment about one parcel diameter, at least
+``MIN_DEM_SEGMENTS_PER_TURN`` per turn). The mesh-wall cost per particle grows with the
+triangles per cell: the seed 002 screw at 24 instead of 48 segments per turn (2,784 instead of
+10,560 triangles per two pitches) took 48 s instead of 88 s for the same quick run (same mass
+flow within its error).
+
+Length: in full mode ``quick`` simulates at most ``max_pitches`` = 4 pitches (the inlet pitch
+and three conveying pitches, with the control section one pitch before the outlet) and scales
+torque, power and wear rate by length / simulated length -- seed 004's own premise that the
+material fills the whole length, so the drive load per metre is uniform. Mass flow and shear
+intensity are not scaled. The truncation is recorded (``simulated_length``,
+``length_scale``) and its effect measured in benchmarks/README.md.
+
+Design overlaps: ``quick`` 3 % at ``v_c`` (dt 4.8e-5 s for the seed 004 point; a 5 % run
+reached 19 % overlap, close to the engine's limit). ``smoke`` keeps 5 % for its short test
+screws.
 
 The quick preset's coarse particles and soft contacts are chosen for its time budget (one seed
 004 point in <= 20 s on one core); what they do to mass flow and power against ``paper`` is

@@ -136,6 +136,10 @@ class Simulation(MeshWallsMixin):
         ``{"x": (lo, hi), ...}``: periodic axes with their bounds, m.
     rolling_model : {"constant-torque", "epsd"}
     cohesion_model : {None, "jkr", "adhesion"}
+    skin_fraction : float, optional
+        Verlet skin as a fraction of the largest radius, > 0 (default
+        ``config.SKIN_RADIUS_FRACTION``). Fast flows rebuild the neighbour lists every few steps
+        at the default; a larger skin rebuilds less often and checks more candidate pairs.
 
     Raises
     ------
@@ -153,7 +157,15 @@ class Simulation(MeshWallsMixin):
         periodic=None,
         rolling_model="constant-torque",
         cohesion_model=None,
+        skin_fraction=None,
     ):
+        if skin_fraction is None:
+            skin_fraction = config.SKIN_RADIUS_FRACTION
+        if not (isinstance(skin_fraction, int | float) and 0.0 < skin_fraction <= 2.0):
+            raise ValueError(
+                f"skin_fraction must be in (0, 2] (of the radius), got {skin_fraction!r}"
+            )
+        self._skin_fraction = float(skin_fraction)
         mats = list(materials)
         if not mats:
             raise ValueError("materials must contain at least one Material, got none")
@@ -496,7 +508,7 @@ class Simulation(MeshWallsMixin):
 
     def _cut_extra(self):
         r_max = float(self._rad.max()) if self._rad.size else 0.0
-        self._skin = config.SKIN_RADIUS_FRACTION * r_max
+        self._skin = self._skin_fraction * r_max
         extra = 0.0
         if self.cohesion_model is not None:
             for a in range(self._prm.shape[0]):

@@ -54,6 +54,10 @@ MODES = ("periodic", "full")
 #: bulk density (random loose packing of frictional spheres is 0.55-0.60).
 DEFAULT_SOLID_FRACTION = 0.58
 
+#: Verlet skin of conveyor runs, fraction of the largest radius (the engine's default 0.1 rebuilt
+#: the lists every 8 steps in a quick seed 004 run; see benchmarks/README.md, "Conveyor").
+SKIN_FRACTION = 0.3
+
 #: Initial fill of the whole conveyor in full mode when no fill_level is given. Not 1: a tube
 #: filled completely is a confined plug whose wall friction the kinematic flight cannot
 #: overcome (a 1 m run at fill 1 jammed coarse, soft particles to 20 % overlap); 0.8 leaves a
@@ -477,6 +481,7 @@ class _ConveyorRun:
             periodic=periodic,
             rolling_model=self.eng.rolling_model,
             cohesion_model=self.eng.cohesion_model,
+            skin_fraction=SKIN_FRACTION,
         )
         wall = self.eng.wall_name
         wear = {
@@ -646,7 +651,8 @@ class _ConveyorRun:
         return {
             "shear_intensity": float(shear_screw[self.flight_mask].sum())
             / (self.flight_area * self.period),
-            "wear_rate": k_over_h * float(shear_screw.sum() + shear_housing.sum())
+            "wear_rate": k_over_h
+            * float(shear_screw.sum() + shear_housing.sum())
             * self.length_scale
             / self.period,
             "wear_rate_engine": float(
