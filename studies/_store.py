@@ -136,7 +136,8 @@ class RunStore:
     path : str or Path
         The database file, or a directory (then `DIR/campaign.sqlite`).
     readonly : bool
-        Open for reading only (the file must exist).
+        Open for reading only (the file must exist and hold the tables: FileNotFoundError
+        otherwise, also while the runner is still creating it).
     """
 
     def __init__(self, path: str | Path, *, readonly: bool = False):
@@ -149,6 +150,13 @@ class RunStore:
                 raise FileNotFoundError(2, "no campaign store", str(path))
             uri = f"file:{path}?mode=ro"
             self._db = sqlite3.connect(uri, uri=True, timeout=30.0)
+            # a reader racing the runner's first moments finds the file before its tables
+            tables = self._db.execute(
+                "SELECT COUNT(*) FROM sqlite_master WHERE type = 'table' AND name = 'points'"
+            ).fetchone()[0]
+            if not tables:
+                self._db.close()
+                raise FileNotFoundError(2, "campaign store not initialised yet", str(path))
         else:
             path.parent.mkdir(parents=True, exist_ok=True)
             self._db = sqlite3.connect(path, timeout=30.0)
