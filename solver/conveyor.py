@@ -208,6 +208,14 @@ def _check_inputs(conveyor, material, speed_rpm, fill_level, mode, fidelity, see
     if mode not in MODES:
         raise ValueError(f"mode must be one of {', '.join(MODES)}, got {mode!r}")
     preset = fidelity if isinstance(fidelity, _fidelity.Fidelity) else _fidelity.get(fidelity)
+    if preset.max_pitches is not None and (
+        isinstance(preset.max_pitches, bool) or int(preset.max_pitches) != preset.max_pitches
+        or preset.max_pitches < 3
+    ):  # fmt: skip
+        raise ValueError(
+            f"fidelity.max_pitches must be an integer >= 3 (inlet pitch, conveying pitch, "
+            f"control section) or None, got {preset.max_pitches!r}"
+        )
     if fill_level is None:
         if mode == "periodic":
             raise ValueError("fill_level must be given in (0, 1] for mode 'periodic', got None")

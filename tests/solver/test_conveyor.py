@@ -44,6 +44,33 @@ def full():
                  mode="full", fidelity="smoke", seed=0)  # fmt: skip
 
 
+def test_a_truncated_full_run_is_the_short_screw_with_length_responses_scaled():
+    """max_pitches simulates the first pitches only: the same run as a screw of that length,
+    with torque, power and wear rate scaled by the length ratio (mass flow and shear
+    intensity as they are)."""
+    import dataclasses
+
+    from solver import _fidelity
+
+    three = dataclasses.replace(_fidelity.get("smoke"), name="smoke-3", max_pitches=3)
+    kwargs = dict(material=materials.get("alumina-abrasive"), speed_rpm=200.0, mode="full",
+                  fidelity=three, seed=1, duration=0.3)  # fmt: skip
+    short = quiet(conveyor=seed_004(length=3 * 0.0825), **kwargs)
+    long = quiet(conveyor=seed_004(length=7.5 * 0.0825), **kwargs)
+    assert short.parameters["length_scale"] == 1.0
+    assert long.parameters["length_scale"] == pytest.approx(2.5)
+    assert long.parameters["simulated_length"] == pytest.approx(3 * 0.0825)
+    assert long.n_particles == short.n_particles
+    for name in ("mass_flow", "shear_intensity", "fill_fraction"):
+        assert getattr(long, name) == pytest.approx(getattr(short, name), rel=1e-12), name
+    for name in ("torque", "power", "wear_rate"):
+        assert getattr(long, name) == pytest.approx(2.5 * getattr(short, name), rel=1e-12), name
+    with pytest.raises(ValueError, match="fidelity.max_pitches must be an integer >= 3"):
+        quiet(
+            conveyor=seed_004(), **{**kwargs, "fidelity": dataclasses.replace(three, max_pitches=2)}
+        )
+
+
 def test_periodic_smoke_flow_is_positive_and_plausible(periodic):
     res = periodic
     assert isinstance(res, ConveyorResult)
