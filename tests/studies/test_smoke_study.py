@@ -89,7 +89,7 @@ SMALL = _SPEC.format(
     model="linear",
     confirmation="false",
 )
-# 2^2 + centre over speed and fill, main effects + interaction (1 error DF), confirmation on
+# 2^2 + centre over speed and fill, main effects (2 error DF), confirmation on
 FULL = _SPEC.format(
     name="ff22c",
     factors=_SPEED + _FILL,
