@@ -6,6 +6,13 @@ rejected with one message naming the key (and the design point) and the rule.
 
 Lengths in `[geometry]` are numbers in metres or strings with a unit ("77.5mm"); a factor on a
 length field gives its levels in its own `unit` ("mm"), converted to SI here, once.
+
+`[design] type = "crossed"` runs every run of `[design.inner]` at every run of `[design.outer]`
+(each a design table of its own; `factors = [...]` says which factors it takes, by default the
+outer one takes the names of its `levels` table and the inner one the rest); `type = "grid"`
+is every combination of typed `levels`. A response with `normalise = "baseline"` also reports
+`<name>_norm`, its value over the baseline point's (at the same outer settings); it needs a
+design with baseline points (`ofat`, or `crossed` with an `ofat` inner part).
 """
 
 from __future__ import annotations
