@@ -505,6 +505,12 @@ class _ConveyorRun:
 
         regions = np.asarray(screw_mesh.face_attributes["region"])
         self.flight_mask = np.isin(regions, [REGIONS[r] for r in _FLIGHT_REGIONS])
+        if mode == "full":
+            # seed 004's shear-intensity region: the conveying flight between the inlet pitch
+            # and the control section, where the flow is developed (not the flooded inlet, not
+            # the discharging last pitch)
+            x = np.asarray(screw_mesh.triangles_center)[:, 0]
+            self.flight_mask &= (x >= conveyor.pitch) & (x <= self.length - conveyor.pitch)
         self.flight_area = float(np.asarray(screw_mesh.area_faces)[self.flight_mask].sum())
         self.tagger = _Tagger(tags, conveyor)
         if mode == "full":
