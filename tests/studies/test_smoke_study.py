@@ -1,11 +1,16 @@
 """An end-to-end study with the real DEM solver (no stand-in): `run_study` with
 `simulate_conveyor` at fidelity smoke on the seed 002 screw (periodic, 2 pitches), then the report.
 
-Cost: a smoke point of this screw is about 20 s of CPU (47 parcels, ~3,000 steps per revolution,
-4 revolutions); the default run takes 3 points on one worker, the slow one a 2^2 + centre design
-with its confirmation run. Checks: every report section exists, the numbers in the report are the
-store's, the regression summary equals an independent least-squares fit of the stored values,
-and the flows are physically plausible (volumetric efficiency in (0.05, 1.05)).
+Cost: a smoke point of this screw (47-49 parcels, 4 revolutions) takes about 3 s of CPU with one
+numba thread and a warm cache (engine at c1e68bb). Two numba threads took 42 s of CPU and 85 s of
+wall time for the same point at load 10, and a different mass flow (0.778 vs 0.810 kg/s), so
+every run here uses one thread per worker: `screwdoe run --workers 2` on a 2-core machine (the
+pool gives each worker cores // workers threads) and `LocalPool(1, threads_per_worker=1)`.
+
+Checks: every report section exists, the numbers in the report are the store's, the regression
+summary equals an independent least-squares fit of the stored values, the flows are physically
+plausible (volumetric efficiency in (0.05, 1.05)) and the power rises with the wall friction
+(seed 002 Fig. 4c); `screwdoe status`, polled while the runner writes, only grows.
 """
 
 import math
@@ -73,26 +78,29 @@ high = 240
 unit = "rpm"
 """
 
-_FILL = """
+_WALL_FRICTION = """
 [[factors]]
-name = "fill_level"
-field = "operating.fill_level"
-low = 0.4
-high = 0.6
+name = "wall_friction"
+field = "material.wall_friction"
+low = 0.1
+high = 0.5
 """
 
-# 3 points: speed 120 / 180 / 240 rpm at fill 0.5, linear fit (1 error DF), no confirmation run
+# 5 points: speed 120 / 150 / ... / 240 rpm at fill 0.5, linear fit, no confirmation run (enough
+# points that a status poll sees the campaign part-way)
 SMALL = _SPEC.format(
-    name="3pt",
+    name="5pt",
     factors=_SPEED,
-    design='type = "ff"\nlevels = 3',
+    design='type = "ff"\nlevels = 5',
     model="linear",
     confirmation="false",
 )
-# 2^2 + centre over speed and fill, main effects (2 error DF), confirmation on
+# 2^2 + centre over speed and wall friction, main effects (2 error DF), confirmation on. Not fill:
+# smoke's 25 mm parcels fill at most ~0.25 of this screw's free volume, so fill 0.4 and 0.6 place
+# the same parcels and give identical runs.
 FULL = _SPEC.format(
     name="ff22c",
-    factors=_SPEED + _FILL,
+    factors=_SPEED + _WALL_FRICTION,
     design='type = "ff"\nlevels = 2\ncenter = 1',
     model="linear",
     confirmation="true",
@@ -236,14 +244,14 @@ def _status(out) -> tuple[int, ...] | None:
 
 @pytest.fixture(scope="module")
 def cli_run(tmp_path_factory):
-    """`screwdoe run` of the 3-point study in a subprocess (1 worker, real solver), with
+    """`screwdoe run` of the 5-point study in a subprocess (2 workers, real solver), with
     `screwdoe status` polled while it writes."""
     root = tmp_path_factory.mktemp("smoke")
     spec, out = root / "smoke.toml", root / "out"
     spec.write_text(SMALL)
     runner = subprocess.Popen(
         [sys.executable, "-m", "studies.cli", "run", str(spec), "--out", str(out),
-         "--workers", "1", "--no-progress"],
+         "--workers", "2", "--no-progress"],
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
@@ -256,7 +264,7 @@ def cli_run(tmp_path_factory):
             state = _status(out)
             if state is not None:
                 polls.append(state)
-            time.sleep(2.0)
+            time.sleep(0.5)
         stdout, stderr = runner.communicate(timeout=60)
     finally:
         if runner.poll() is None:
@@ -278,13 +286,19 @@ def cli_run(tmp_path_factory):
     }
 
 
-def test_three_point_smoke_study_with_the_real_solver(cli_run):
+def test_smoke_study_through_screwdoe_run_with_the_real_solver(cli_run):
     design, out = cli_run["design"], cli_run["out"]
-    assert "study smoke-3pt: 3 points done, 0 failed" in cli_run["stdout"]
-    assert design["speed_rpm"].tolist() == [120.0, 180.0, 240.0]
+    assert "study smoke-5pt: 5 points done, 0 failed" in cli_run["stdout"]
+    assert design["speed_rpm"].tolist() == [120.0, 150.0, 180.0, 210.0, 240.0]
     assert (design["status"] == "done").all()
     page = _check_report_equals_store(out, SMALL, design, cli_run["everything"])
     assert "Confirmation is off in the study file." in page
+    # the optimum (mass flow max) reaches the fitted line's maximum over the range (independent
+    # lstsq of the stored values; either end, or anywhere when the slope is 0)
+    slope, intercept = np.polyfit(design["speed_rpm"], design["mass_flow"], 1)
+    best = max(intercept + slope * 120.0, intercept + slope * 240.0)
+    predicted = {r["response"]: r for r in _table(page, "Predictions with")}["mass_flow"]
+    assert float(predicted["mean"]) == pytest.approx(best, rel=1e-4)
     # the stored records are the solver's: smoke preset, periodic, its speed, the point's seed
     with RunStore(out, readonly=True) as store:
         for _, point in design.iterrows():
@@ -302,9 +316,9 @@ def test_status_read_while_the_runner_writes_only_grows(cli_run):
     assert done == sorted(done) and failed == sorted(failed)  # counts only grow
     for d, total, running, pending, f in planned:
         # "running" counts submitted points (the runner submits all at once), not busy workers
-        assert total == 3 and d + running + pending + f == total
+        assert total == 5 and d + running + pending + f == total
     # the reader saw the campaign in progress, not only before and after
-    assert any(0 < p[0] < 3 for p in planned), polls
+    assert any(0 < p[0] < 5 for p in planned), polls
     # the last reading is the store's
     assert planned[-1] == (
         progress.done,
@@ -313,10 +327,9 @@ def test_status_read_while_the_runner_writes_only_grows(cli_run):
         progress.pending,
         progress.failed,
     )
-    assert progress.done == 3 and progress.failed == 0
+    assert progress.done == 5 and progress.failed == 0
 
 
-@pytest.mark.slow
 def test_full_smoke_study_with_confirmation_on_the_real_solver(tmp_path):
     outcome, design, everything = _run(tmp_path, FULL)
     assert outcome.done == 5 + 1 and outcome.failed == 0
@@ -328,3 +341,7 @@ def test_full_smoke_study_with_confirmation_on_the_real_solver(tmp_path):
     simulated = float(rows["mass_flow"]["simulated"])
     assert simulated == pytest.approx(confirmation["mass_flow"], rel=1e-5)
     assert math.isfinite(float(rows["mass_flow"]["rel_error_pct"]))
+    # seed 002 Fig. 4c: the drive power rises with the wall friction (least squares on the store)
+    X = np.column_stack([np.ones(len(design)), design["speed_rpm"], design["wall_friction"]])
+    beta, *_ = np.linalg.lstsq(X, design["power"].to_numpy(float), rcond=None)
+    assert beta[2] > 0, beta
