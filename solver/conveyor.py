@@ -58,6 +58,9 @@ DEFAULT_SOLID_FRACTION = 0.58
 #: the lists every 8 steps in a quick seed 004 run; see benchmarks/README.md, "Conveyor").
 SKIN_FRACTION = 0.3
 
+#: Warn when the placed fill falls below this fraction of the requested fill_level.
+FILL_SHORTFALL_WARNING = 0.9
+
 #: Initial fill of the whole conveyor in full mode when no fill_level is given. Not 1: a tube
 #: filled completely is a confined plug whose wall friction the kinematic flight cannot
 #: overcome (a 1 m run at fill 1 jammed coarse, soft particles to 20 % overlap); 0.8 leaves a
@@ -599,6 +602,16 @@ class _ConveyorRun:
             if placed == 0.0 or self.inserted_mass >= target - self.mean_mass:
                 break
             self._run(settle)  # whole sample intervals: samples stay on revolution boundaries
+        reached = self.inserted_mass / (self.free_volume * self.bulk_density)
+        if reached < FILL_SHORTFALL_WARNING * self.fill:
+            warnings.warn(
+                f"fill reached {reached:.3g} of the free volume at bulk density, not the "
+                f"requested {self.fill:.3g}: {2e3 * self.r_max:.3g} mm parcels (fidelity "
+                f"{self.preset.name!r}) do not pack to the material's bulk density in this "
+                "channel; results are for the fill reached (fill_fraction)",
+                RuntimeWarning,
+                stacklevel=4,
+            )
 
     def _feed(self, chunk_time):
         x_in = (0.0, self.inlet_length)

@@ -210,6 +210,18 @@ def test_particles_larger_than_the_clearance_warn():
                           mode="periodic", fidelity="smoke", duration=0.5)  # fmt: skip
 
 
+def test_a_fill_the_parcels_cannot_reach_warns_and_reports_the_fill_reached(periodic):
+    # the module's periodic run asked for 0.95; smoke's 2-across parcels pack more loosely
+    reached = periodic.details["inserted_mass"] / (
+        periodic.details["free_volume"] * periodic.details["bulk_density"]
+    )
+    assert periodic.fill_fraction == pytest.approx(reached, rel=1e-12)
+    assert reached < 0.9 * 0.95
+    with pytest.warns(RuntimeWarning, match=r"fill reached 0\.\d+ of the free volume"):
+        simulate_conveyor(SEED_002, "limestone-powder", speed_rpm=120.0, fill_level=0.95,
+                          mode="periodic", fidelity="smoke", duration=0.5)  # fmt: skip
+
+
 # --------------------------------------------------------------------------- slow validations
 # Run with `pytest -m slow tests/solver/test_conveyor.py`; figures recorded in
 # docs/validation.md ("Conveyor"). Bands are plausibility checks from the seeds, not targets.
