@@ -1,7 +1,11 @@
 """One design point: build the conveyor and material, simulate, reduce to responses.
 
 `simulate_point` runs in worker processes (local pool or Dask), so it is a module-level function
-of plain inputs; heavy imports happen inside it.
+of plain inputs; heavy imports happen inside it. A point runs on the number of numba threads its
+inputs name (`numba_threads`, 1 for every planned point): the engine's result depends on the
+thread count (the same count gives the same result), so the count is part of the point's key and
+the pool's size never changes a result. Warnings of the simulation (not steady, large overlaps,
+fill shortfall) go into the point's record, not to stderr.
 """
 
 from __future__ import annotations
@@ -38,22 +42,41 @@ def build_material(material: Mapping):
 
 def simulate_point(inputs: Mapping) -> PointOutcome:
     """Simulate one point and return its responses (value, standard error) and full record."""
+    import warnings
+
+    import numba
+
     from geometry import ScrewConveyor
     from solver import simulate_conveyor
 
     conveyor = ScrewConveyor(**inputs["geometry"])
     material = build_material(inputs["material"])
     operating = dict(inputs["operating"])
-    result = simulate_conveyor(
-        conveyor,
-        material,
-        speed_rpm=operating.pop("speed_rpm"),
-        mode=inputs["mode"],
-        fidelity=inputs["fidelity"],
-        seed=int(inputs["seed"]),
-        **operating,
-    )
-    return PointOutcome(responses=collect_responses(result), record=_record(result))
+    threads = int(inputs.get("numba_threads", 1))
+    if threads > numba.config.NUMBA_NUM_THREADS:
+        raise RuntimeError(
+            f"numba_threads {threads} exceeds this worker's NUMBA_NUM_THREADS "
+            f"{numba.config.NUMBA_NUM_THREADS}"
+        )
+    previous = numba.get_num_threads()
+    numba.set_num_threads(threads)
+    try:
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            result = simulate_conveyor(
+                conveyor,
+                material,
+                speed_rpm=operating.pop("speed_rpm"),
+                mode=inputs["mode"],
+                fidelity=inputs["fidelity"],
+                seed=int(inputs["seed"]),
+                **operating,
+            )
+    finally:
+        numba.set_num_threads(previous)
+    record = _record(result)
+    record["warnings"] = list(dict.fromkeys(str(w.message) for w in caught))
+    return PointOutcome(responses=collect_responses(result), record=record)
 
 
 def collect_responses(result) -> dict[str, tuple[float, float | None]]:

@@ -114,6 +114,11 @@ def _generate(factors: list, table, where: str):
         raise SpecError(f"{where}: {exc}") from None
 
 
+#: numba threads of every design point (see studies._evaluate): one, so that a point's result
+#: does not depend on how many workers share the machine.
+POINT_THREADS = 1
+
+
 def point_inputs(spec: StudySpec, natural: Mapping[str, float], seed: int) -> dict:
     """Simulation inputs for one point: the baseline with the factor values applied (SI)."""
     geometry = dict(spec.geometry)
@@ -139,6 +144,7 @@ def point_inputs(spec: StudySpec, natural: Mapping[str, float], seed: int) -> di
         "mode": spec.mode,
         "fidelity": spec.fidelity,
         "seed": int(seed),
+        "numba_threads": POINT_THREADS,
         "solver_version": solver_version(),
     }
 

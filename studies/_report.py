@@ -131,12 +131,24 @@ def _results(doc: HtmlDocument, spec: StudySpec, points: pd.DataFrame) -> None:
         if r.normalise:
             n = r.normalised_name
             cols += [c for c in (n, f"{n}_stderr") if c in points]
+    if "steady" in points and points["steady"].notna().any():
+        cols.append("steady")
     if "wall_time" in points:
         cols.append("wall_time")
     caption = "Responses with batch-means standard errors; wall time in s"
+    if "steady" in cols:
+        caption += "; steady: the run reached a steady window before its duration ran out"
     if any(r.normalise for r in spec.responses):
         caption += "; <name>_norm: divided by the baseline point " + _baseline_phrase(spec)
     doc.table(points[cols], index=False, caption=caption)
+    if "warnings" in points:
+        warned = points[points["warnings"].fillna("") != ""]
+        if len(warned):
+            doc.table(
+                warned[["design_index", "warnings"]],
+                index=False,
+                caption="Warnings of the simulations (one row per point that raised any)",
+            )
 
 
 def _baseline_phrase(spec: StudySpec) -> str:

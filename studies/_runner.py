@@ -1,10 +1,10 @@
 """Run design points on a local process pool or a Dask cluster, committing each as it finishes.
 
 The runner is the single writer of the store: workers only compute and return. A point is
-`running` while submitted, `done` once its result is committed (one transaction), retried once on
-failure and then `failed` with its error. A killed runner leaves `running` rows behind; the next
-run returns them to `pending` and runs them again, so nothing finished is lost and nothing is
-counted twice.
+`running` while submitted (never more at once than the pool can run), `done` once its result is
+committed (one transaction), retried once on failure and then `failed` with its error. A killed
+runner leaves `running` rows behind; the next run returns them to `pending` and runs them again,
+so nothing finished is lost and nothing is counted twice.
 """
 
 from __future__ import annotations
@@ -92,7 +92,8 @@ class LocalPool:
     workers : int, optional
         Worker processes; default: the machine's cores.
     threads_per_worker : int, optional
-        numba threads in each worker; default: cores // workers (at least 1).
+        numba threads each worker may use; default 1 (a design point runs on one thread,
+        studies._evaluate). workers x threads_per_worker should not exceed the cores.
     """
 
     def __init__(self, workers: int | None = None, threads_per_worker: int | None = None):
@@ -100,7 +101,7 @@ class LocalPool:
         workers = cores if workers is None else workers
         if workers < 1:
             raise ValueError(f"workers must be >= 1, got {workers}")
-        threads = max(1, cores // workers) if threads_per_worker is None else threads_per_worker
+        threads = 1 if threads_per_worker is None else threads_per_worker
         if threads < 1:
             raise ValueError(f"threads_per_worker must be >= 1, got {threads}")
         self.workers, self.threads_per_worker = workers, threads
@@ -110,6 +111,10 @@ class LocalPool:
             initializer=_limit_numba_threads,
             initargs=(threads,),
         )
+
+    def capacity(self) -> int:
+        """Points that can run at once."""
+        return self.workers
 
     def submit(self, fn, *args):
         return self._pool.submit(fn, *args)
@@ -134,6 +139,10 @@ class DaskPool:
         self._distributed = distributed
         self._own_client = client is None
         self._client = client if client is not None else distributed.Client(address)
+
+    def capacity(self) -> int:
+        """Points that can run at once: the cluster's worker threads now (at least 1)."""
+        return max(1, sum(self._client.nthreads().values()))
 
     def submit(self, fn, *args):
         return self._client.submit(fn, *args, pure=False)
@@ -191,9 +200,16 @@ def run_points(
         store.mark_running(task.key, "")
         futures[pool.submit(_timed_evaluate, evaluate, task)] = task
 
+    queue = list(reversed(todo))  # pop() takes them in design order
+
+    def top_up() -> None:
+        # only as many in flight as can run: 'running' in the store means running
+        limit = pool.capacity() if hasattr(pool, "capacity") else len(queue)
+        while queue and len(futures) < limit:
+            submit(queue.pop())
+
     try:
-        for task in todo:
-            submit(task)
+        top_up()
         while futures:
             for future in pool.as_completed(list(futures)):
                 task = futures.pop(future)
@@ -216,9 +232,10 @@ def run_points(
                     )
                     if final:
                         failed += 1
-                        _advance(bar, done, failed, len(futures))
                     else:
-                        submit(task)
+                        queue.append(task)  # retried next
+                    top_up()
+                    _advance(bar, done, failed, len(futures))
                     break  # futures changed: restart as_completed over the new set
                 store.record_success(
                     task.key,
@@ -229,7 +246,9 @@ def run_points(
                     finished=finished,
                 )
                 done += 1
+                top_up()
                 _advance(bar, done, failed, len(futures))
+                break  # futures changed: restart as_completed over the new set
     except BaseException:
         pool.close(cancel=True)
         store.recover_interrupted()

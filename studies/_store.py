@@ -381,6 +381,9 @@ class RunStore:
                     "error",
                 )
             }
+            result = point["result"] or {}
+            record["steady"] = result.get("steady")
+            record["warnings"] = "; ".join(result.get("warnings", []))
             record.update(point["natural"])
             record.update(responses.get(point["key"], {}))
             records.append(record)

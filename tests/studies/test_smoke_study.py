@@ -4,8 +4,8 @@
 Cost: a smoke point of this screw (47-49 parcels, 4 revolutions) takes about 3 s of CPU with one
 numba thread and a warm cache (engine at c1e68bb). Two numba threads took 42 s of CPU and 85 s of
 wall time for the same point at load 10, and a different mass flow (0.778 vs 0.810 kg/s), so
-every run here uses one thread per worker: `screwdoe run --workers 2` on a 2-core machine (the
-pool gives each worker cores // workers threads) and `LocalPool(1, threads_per_worker=1)`.
+every design point runs on one thread (studies._plan.POINT_THREADS, part of its key):
+`screwdoe run --workers 2` and `LocalPool(1, threads_per_worker=1)` here.
 
 Checks: every report section exists, the numbers in the report are the store's, the regression
 summary equals an independent least-squares fit of the stored values, the flows are physically
