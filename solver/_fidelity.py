@@ -55,6 +55,10 @@ material fills the whole length, so the drive load per metre is uniform. Mass fl
 intensity are not scaled. The truncation is recorded (``simulated_length``,
 ``length_scale``) and its effect measured in benchmarks/README.md.
 
+Filling: ``quick`` tops up 8 times (3 reached a fill of 0.39 of seed 002's free volume when 0.95
+was asked, 8 reached 0.61; coarse parcels do not pack to the bulk density, and a shortfall is
+warned about).
+
 Design overlaps: ``quick`` 3 % at ``v_c`` (dt 4.8e-5 s for the seed 004 point; a 5 % run
 reached 19 % overlap, close to the engine's limit). ``smoke`` keeps 5 % for its short test
 screws.
@@ -182,7 +186,7 @@ PRESETS: dict[str, Fidelity] = {
         window_revolutions=3,
         max_simulated_time=30.0,
         samples_per_revolution=60,
-        fill_rounds=3,
+        fill_rounds=8,
         settle_time=0.1,
         mesh_edge_diameters=1.0,
         max_pitches=4,
