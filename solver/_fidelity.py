@@ -48,8 +48,8 @@ triangles per cell: the seed 002 screw at 24 instead of 48 segments per turn (2,
 10,560 triangles per two pitches) took 48 s instead of 88 s for the same quick run (same mass
 flow within its error).
 
-Length: in full mode ``quick`` and ``smoke`` simulate at most ``max_pitches`` = 4 pitches (the inlet pitch
-and three conveying pitches, with the control section one pitch before the outlet) and scales
+Length: in full mode ``quick`` and ``smoke`` simulate at most ``max_pitches`` = 4 pitches (the
+inlet pitch and three conveying pitches, the control section one pitch before the outlet) and scale
 torque, power and wear rate by length / simulated length -- seed 004's own premise that the
 material fills the whole length, so the drive load per metre is uniform. Mass flow and shear
 intensity are not scaled. The truncation is recorded (``simulated_length``,

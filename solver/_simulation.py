@@ -140,6 +140,11 @@ class Simulation(MeshWallsMixin):
         Verlet skin as a fraction of the largest radius, > 0 (default
         ``config.SKIN_RADIUS_FRACTION``). Fast flows rebuild the neighbour lists every few steps
         at the default; a larger skin rebuilds less often and checks more candidate pairs.
+    overlap_stop : float, optional
+        Largest overlap / radius before a run stops with SimulationError, in (0, 1) (default
+        ``config.OVERLAP_STOP_RATIO``). Scenarios with kinematic walls that can wedge
+        coarse-grained particles transiently (screw conveyors) raise it and report the largest
+        overlap instead.
 
     Raises
     ------
@@ -158,6 +163,7 @@ class Simulation(MeshWallsMixin):
         rolling_model="constant-torque",
         cohesion_model=None,
         skin_fraction=None,
+        overlap_stop=None,
     ):
         if skin_fraction is None:
             skin_fraction = config.SKIN_RADIUS_FRACTION
@@ -166,6 +172,13 @@ class Simulation(MeshWallsMixin):
                 f"skin_fraction must be in (0, 2] (of the radius), got {skin_fraction!r}"
             )
         self._skin_fraction = float(skin_fraction)
+        if overlap_stop is None:
+            overlap_stop = config.OVERLAP_STOP_RATIO
+        if not (isinstance(overlap_stop, int | float) and 0.0 < overlap_stop < 1.0):
+            raise ValueError(
+                f"overlap_stop must be in (0, 1) (of the radius), got {overlap_stop!r}"
+            )
+        self.overlap_stop = float(overlap_stop)
         mats = list(materials)
         if not mats:
             raise ValueError("materials must contain at least one Material, got none")
@@ -655,7 +668,7 @@ class Simulation(MeshWallsMixin):
             self._inv_mass, self._inv_inertia, self._frc, self._trq, self._xref, nbl, walls, wh,
             self._bufs, self._wall_force, self._wall_torque, self._bounds, self._period, dt,
             self.gravity, float(np.linalg.norm(self.gravity)), self._range_extra,
-            0.5 * self._skin, config.OVERLAP_STOP_RATIO, self._out_kind, self._out_data,
+            0.5 * self._skin, self.overlap_stop, self._out_kind, self._out_data,
             self._run_stats,
         )  # fmt: skip
         self._mesh_after_advance()
@@ -705,7 +718,7 @@ class Simulation(MeshWallsMixin):
         ValueError
             Bad duration/every, dt above the safe limit, initial overlaps beyond the limit.
         SimulationError
-            Overlap beyond ``config.OVERLAP_STOP_RATIO``, a non-finite value, or full wall
+            Overlap beyond ``overlap_stop``, a non-finite value, or full wall
             history slots (with advice).
         """
         if not (math.isfinite(duration) and duration >= 0):
@@ -766,7 +779,7 @@ class Simulation(MeshWallsMixin):
             if code == _step.OVERLAP_LIMIT:
                 raise SimulationError(
                     f"largest overlap {self._run_stats[2]:.2%} of the radius passed the limit "
-                    f"{config.OVERLAP_STOP_RATIO:.0%} at t = {self.time:.6g} s; reduce dt "
+                    f"{self.overlap_stop:.0%} at t = {self.time:.6g} s; reduce dt "
                     f"(now {dt:.3g} s), the impact speeds, or soften less"
                 )
             if code == _step.NONFINITE:

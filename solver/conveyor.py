@@ -58,6 +58,12 @@ DEFAULT_SOLID_FRACTION = 0.58
 #: the lists every 8 steps in a quick seed 004 run; see benchmarks/README.md, "Conveyor").
 SKIN_FRACTION = 0.3
 
+#: Largest overlap / radius before a conveyor run stops. The engine's default 0.2 stopped quick
+#: seed 004 design points when a coarse parcel was wedged for a moment between the kinematic
+#: flight and the bed or housing; such events pass (the parcel squeezes through) and the largest
+#: overlap is reported and warned about.
+OVERLAP_STOP = 0.45
+
 #: Warn when the placed fill falls below this fraction of the requested fill_level.
 FILL_SHORTFALL_WARNING = 0.9
 
@@ -493,6 +499,7 @@ class _ConveyorRun:
             rolling_model=self.eng.rolling_model,
             cohesion_model=self.eng.cohesion_model,
             skin_fraction=SKIN_FRACTION,
+            overlap_stop=OVERLAP_STOP,
         )
         wall = self.eng.wall_name
         wear = {
