@@ -8,10 +8,12 @@ that a factor level making an invalid screw is reported with its design point.
 
 from __future__ import annotations
 
+import functools
 import inspect
 from collections import Counter
 from collections.abc import Mapping
 from dataclasses import dataclass
+from pathlib import Path
 
 import pandas as pd
 
@@ -56,13 +58,32 @@ class StudyPlan:
 
 
 def solver_version() -> str:
-    """The version string that enters every point key."""
+    """The version string that enters every point key: the package version and a digest of the
+    source of the packages a point's result depends on (solver, geometry), so that results of
+    edited code never mix with older ones under the same version number."""
     from importlib.metadata import PackageNotFoundError, version
 
     try:
-        return version("screwdoe")
+        release = version("screwdoe")
     except PackageNotFoundError:  # pragma: no cover - running from a bare checkout
-        return "0+unknown"
+        release = "0+unknown"
+    return f"{release}+src.{_source_digest()}"
+
+
+@functools.cache
+def _source_digest() -> str:
+    import hashlib
+
+    import geometry
+    import solver
+
+    digest = hashlib.sha256()
+    for package in (geometry, solver):
+        root = Path(package.__file__).parent
+        for path in sorted(root.rglob("*.py")):
+            digest.update(path.relative_to(root.parent).as_posix().encode())
+            digest.update(path.read_bytes())
+    return digest.hexdigest()[:12]
 
 
 def doe_factors(spec: StudySpec) -> list:

@@ -66,3 +66,21 @@ def test_planned_points_run_on_one_numba_thread_and_the_key_says_so():
     for key, inputs in plan.inputs.items():
         assert inputs["numba_threads"] == _plan.POINT_THREADS == 1
         assert key == content_key(inputs)  # the thread count is hashed with the rest
+
+
+def test_point_keys_follow_the_solver_source_not_only_the_version(monkeypatch):
+    import pathlib
+    import re
+
+    from studies import _plan
+
+    version = _plan.solver_version()
+    assert re.fullmatch(r".+\+src\.[0-9a-f]{12}", version)
+    original = pathlib.Path.read_bytes
+
+    def edited(path):
+        data = original(path)
+        return data + b"#" if path.name == "_law.py" else data
+
+    monkeypatch.setattr(pathlib.Path, "read_bytes", edited)
+    assert _plan._source_digest.__wrapped__() != version.rsplit(".", 1)[1]
