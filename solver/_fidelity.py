@@ -92,8 +92,10 @@ MIN_DEM_SEGMENTS_PER_TURN = 16
 ENTRAPMENT_MARGIN = 0.1
 
 #: Fewest largest-particle diameters across the channel depth that the entrapment rule may
-#: coarsen to (the quick preset's own 2.4 minus a little).
-MIN_DIAMETERS_ACROSS = 2.2
+#: coarsen to: smoke's resolution, at which all 27 seed 004 design points ran. (At 2.2 the
+#: seed 004 factorial points with c = 7.136 mm took the finer way out, 6.4 mm parcels: about
+#: 16 times the cost of a 12.9 mm point.)
+MIN_DIAMETERS_ACROSS = 2.0
 
 #: Gravity used for the characteristic impact velocity, m/s2.
 STANDARD_GRAVITY = 9.80665

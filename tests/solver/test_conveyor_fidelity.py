@@ -120,9 +120,10 @@ def test_preset_records_every_numerical_choice():
     [
         # quick's 2.4 across gives d = h / 2.4; c = 6 mm: d = 12.9 mm lies above 2.1 c: kept
         (0.006, "kept"),
-        # c = 6.57 mm (seed 004 factorial level): d = 13.2 mm in (0.9 c, 2.1 c); 2.1 c = 13.8 mm
-        # still fits 2.2 times across: coarser
+        # c = 6.57 mm: d = 13.2 mm in (0.9 c, 2.1 c); 2.1 c = 13.8 mm fits 2.3 times: coarser
         (0.00657, "coarser"),
+        # c = 7.136 mm (seed 004 factorial level): 2.1 c = 15.0 mm fits 2.14 times: coarser
+        (0.007136, "coarser"),
         # c = 10 mm: 2.1 c = 21 mm would be 1.7 across: finer, d = 0.9 c
         (0.010, "finer"),
     ],
