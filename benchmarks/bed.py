@@ -74,13 +74,21 @@ def build(sites_xy: int = 30, seed: int = 12345):
 
 
 def engine_bytes(sim) -> int:
-    """Bytes held by the engine's per-particle, neighbour and history arrays."""
+    """Bytes the engine's per-particle, neighbour and history arrays touch.
+
+    The per-thread force and torque buffers (T, n, 3) count once per particle: thread t only
+    ever writes rows of its own chunk, the other rows stay untouched, non-resident pages.
+    """
     total = 0
-    for value in vars(sim).values():
+    for name, value in vars(sim).items():
         if isinstance(value, np.ndarray):
             total += value.nbytes
         elif isinstance(value, tuple):
-            total += sum(v.nbytes for v in value if isinstance(v, np.ndarray))
+            arrays = [v for v in value if isinstance(v, np.ndarray)]
+            if name == "_bufs":
+                total += sum(a.nbytes // a.shape[0] for a in arrays[:2])
+                arrays = arrays[2:]
+            total += sum(a.nbytes for a in arrays)
     return total
 
 

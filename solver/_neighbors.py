@@ -39,11 +39,14 @@ def min_image(d, period):
     return d
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True)
 def wrap_positions(pos, box_lo, period):
-    """Wrap positions into [lo, lo + L) along periodic axes (period > 0), in place."""
+    """Wrap positions into [lo, lo + L) along periodic axes (period > 0), in place.
+
+    Serial: the work is a few ns per particle, less than waking the other threads.
+    """
     n = pos.shape[0]
-    for i in prange(n):
+    for i in range(n):
         for a in range(3):
             if period[a] > 0.0:
                 x = pos[i, a] - box_lo[a]
@@ -190,7 +193,8 @@ def _scan_cells(i, pos, rad, cut_extra, period, grid_lo, cell_size, counts, cell
 
 @njit(cache=True, parallel=True)
 def build_half_list(pos, rad, cut_extra, period, grid_lo, cell_size, counts, cell_start):
-    """Half neighbour list in CSR form for particles already sorted by cell.
+    """Half neighbour list in CSR form for particles already sorted by cell (threads over
+    particles; :func:`build_half_list_serial` is the same list without waking threads).
 
     Returns
     -------
@@ -216,9 +220,53 @@ def build_half_list(pos, rad, cut_extra, period, grid_lo, cell_size, counts, cel
     return cnt, nbr
 
 
+@njit(cache=True)
+def build_half_list_serial(pos, rad, cut_extra, period, grid_lo, cell_size, counts, cell_start):
+    """:func:`build_half_list` on the calling thread (small systems, one thread)."""
+    n = pos.shape[0]
+    cnt = np.zeros(n + 1, dtype=np.int64)
+    dummy = np.empty(0, dtype=np.int32)
+    for i in range(n):
+        cnt[i + 1] = cnt[i] + _scan_cells(
+            i, pos, rad, cut_extra, period, grid_lo, cell_size, counts, cell_start, dummy, -1
+        )
+    nbr = np.empty(cnt[n], dtype=np.int32)
+    for i in range(n):
+        _scan_cells(
+            i, pos, rad, cut_extra, period, grid_lo, cell_size, counts, cell_start, nbr, cnt[i]
+        )
+    return cnt, nbr
+
+
+@njit(cache=True, inline="always")
+def _carry_row(i, origin, start, nbr, old_start, old_nbr, old_hist, hist):
+    oi = origin[i]
+    if oi < 0:
+        return
+    for e in range(start[i], start[i + 1]):
+        oj = origin[nbr[e]]
+        if oj < 0:
+            continue
+        found = False
+        for f in range(old_start[oi], old_start[oi + 1]):
+            if old_nbr[f] == oj:
+                for k in range(HIST_WIDTH):
+                    hist[e, k] = old_hist[f, k]
+                found = True
+                break
+        if not found:
+            for f in range(old_start[oj], old_start[oj + 1]):
+                if old_nbr[f] == oi:
+                    for k in range(HIST_WIDTH):
+                        hist[e, k] = -old_hist[f, k]
+                    hist[e, H_TOUCH] = old_hist[f, H_TOUCH]
+                    break
+
+
 @njit(cache=True, parallel=True)
 def carry_history(origin, start, nbr, old_start, old_nbr, old_hist):
-    """History of the new list from the old one.
+    """History of the new list from the old one (threads over particles;
+    :func:`carry_history_serial` is the same on the calling thread).
 
     Parameters
     ----------
@@ -234,29 +282,77 @@ def carry_history(origin, start, nbr, old_start, old_nbr, old_hist):
     """
     n = start.shape[0] - 1
     hist = np.zeros((nbr.shape[0], HIST_WIDTH))
-    n_old = old_start.shape[0] - 1
-    if n_old <= 0 or old_nbr.shape[0] == 0:
+    if old_start.shape[0] - 1 <= 0 or old_nbr.shape[0] == 0:
         return hist
     for i in prange(n):
-        oi = origin[i]
-        if oi < 0:
-            continue
-        for e in range(start[i], start[i + 1]):
-            oj = origin[nbr[e]]
-            if oj < 0:
-                continue
-            found = False
-            for f in range(old_start[oi], old_start[oi + 1]):
-                if old_nbr[f] == oj:
-                    for k in range(HIST_WIDTH):
-                        hist[e, k] = old_hist[f, k]
-                    found = True
-                    break
-            if not found:
-                for f in range(old_start[oj], old_start[oj + 1]):
-                    if old_nbr[f] == oi:
-                        for k in range(HIST_WIDTH):
-                            hist[e, k] = -old_hist[f, k]
-                        hist[e, H_TOUCH] = old_hist[f, H_TOUCH]
-                        break
+        _carry_row(i, origin, start, nbr, old_start, old_nbr, old_hist, hist)
     return hist
+
+
+@njit(cache=True)
+def carry_history_serial(origin, start, nbr, old_start, old_nbr, old_hist):
+    """:func:`carry_history` on the calling thread (small systems, one thread)."""
+    n = start.shape[0] - 1
+    hist = np.zeros((nbr.shape[0], HIST_WIDTH))
+    if old_start.shape[0] - 1 <= 0 or old_nbr.shape[0] == 0:
+        return hist
+    for i in range(n):
+        _carry_row(i, origin, start, nbr, old_start, old_nbr, old_hist, hist)
+    return hist
+
+
+@njit(cache=True)
+def permute_rows(a, perm, done):
+    """Reorder the rows of ``a`` (n, w) in place so that new row k is old row ``perm[k]``.
+
+    Follows the permutation's cycles with one row of scratch, so no second copy of ``a`` is
+    made (the rebuild's memory peak). ``done`` (n,) uint8 is scratch.
+    """
+    n = a.shape[0]
+    w = a.shape[1]
+    done[:] = 0
+    tmp = np.empty(w, dtype=a.dtype)
+    for k in range(n):
+        if done[k] or perm[k] == k:
+            continue
+        for c in range(w):
+            tmp[c] = a[k, c]
+        j = k
+        while True:
+            done[j] = 1
+            src = perm[j]
+            if src == k:
+                for c in range(w):
+                    a[j, c] = tmp[c]
+                break
+            for c in range(w):
+                a[j, c] = a[src, c]
+            j = src
+
+
+@njit(cache=True)
+def largest_new_overlap(pos, rad, start, nbr, new, period):
+    """Largest overlap / smaller radius over the listed pairs that involve a new particle.
+
+    Returns (ratio, i, j); ratio is -inf and i = j = -1 when no such pair is listed. No
+    temporaries (the check runs on the whole list when a large bed starts).
+    """
+    best = -np.inf
+    bi = -1
+    bj = -1
+    n = start.shape[0] - 1
+    for i in range(n):
+        for e in range(start[i], start[i + 1]):
+            j = nbr[e]
+            if not (new[i] or new[j]):
+                continue
+            dx = min_image(pos[i, 0] - pos[j, 0], period[0])
+            dy = min_image(pos[i, 1] - pos[j, 1], period[1])
+            dz = min_image(pos[i, 2] - pos[j, 2], period[2])
+            dist = math.sqrt(dx * dx + dy * dy + dz * dz)
+            ratio = (rad[i] + rad[j] - dist) / min(rad[i], rad[j])
+            if ratio > best:
+                best = ratio
+                bi = i
+                bj = j
+    return best, bi, bj

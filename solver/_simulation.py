@@ -136,12 +136,17 @@ class Simulation(MeshWallsMixin):
         ``{"x": (lo, hi), ...}``: periodic axes with their bounds, m.
     rolling_model : {"constant-torque", "epsd"}
     cohesion_model : {None, "jkr", "adhesion"}
+    skin_fraction : float, optional
+        Verlet skin as a fraction of the largest radius (> 0; default
+        ``config.SKIN_RADIUS_FRACTION``). The neighbour list is rebuilt when a particle has moved
+        more than half the skin: a larger skin means fewer rebuilds (fast, dilute flows) and a
+        longer list (dense, slow beds).
 
     Raises
     ------
     ValueError
         Unknown or duplicate materials, bad interaction keys, parameters the chosen models
-        would ignore, bad gravity, dt or periodic bounds.
+        would ignore, bad gravity, dt, periodic bounds or skin_fraction.
     """
 
     def __init__(
@@ -153,6 +158,7 @@ class Simulation(MeshWallsMixin):
         periodic=None,
         rolling_model="constant-torque",
         cohesion_model=None,
+        skin_fraction=None,
     ):
         mats = list(materials)
         if not mats:
@@ -200,6 +206,18 @@ class Simulation(MeshWallsMixin):
         if dt is not None and not (math.isfinite(dt) and dt > 0):
             raise ValueError(f"dt must be > 0 s or None, got {dt!r}")
         self._dt_user = None if dt is None else float(dt)
+        if skin_fraction is None:
+            skin_fraction = config.SKIN_RADIUS_FRACTION
+        try:
+            skin = float(skin_fraction)
+        except (TypeError, ValueError):
+            skin = math.nan
+        if not (math.isfinite(skin) and skin > 0):
+            raise ValueError(
+                f"skin_fraction must be a finite number > 0 (Verlet skin / largest radius), got "
+                f"{skin_fraction!r}"
+            )
+        self.skin_fraction = skin
         self._box_lo = np.zeros(3)
         self._period = np.zeros(3)
         for axis, bounds in dict(periodic or {}).items():
@@ -496,7 +514,7 @@ class Simulation(MeshWallsMixin):
 
     def _cut_extra(self):
         r_max = float(self._rad.max()) if self._rad.size else 0.0
-        self._skin = config.SKIN_RADIUS_FRACTION * r_max
+        self._skin = self.skin_fraction * r_max
         extra = 0.0
         if self.cohesion_model is not None:
             for a in range(self._prm.shape[0]):
@@ -516,16 +534,36 @@ class Simulation(MeshWallsMixin):
         return self._skin + extra
 
     # ---------------------------------------------------------------- rebuild
+    _PER_PARTICLE = (
+        "_pos", "_vel", "_omg", "_frc", "_trq", "_rad", "_mass", "_inv_mass", "_inertia",
+        "_inv_inertia", "_mat", "_pid", "_origin", "_is_new",
+    )  # fmt: skip
+
     def _permute(self, perm):
-        for name in (
-            "_pos", "_vel", "_omg", "_frc", "_trq", "_rad", "_mass", "_inv_mass", "_inertia",
-            "_inv_inertia", "_mat", "_pid", "_origin", "_is_new",
-        ):  # fmt: skip
-            setattr(self, name, np.ascontiguousarray(getattr(self, name)[perm]))
+        """Reorder every per-particle array: new index k is old index perm[k].
+
+        A full permutation (a rebuild's re-sort) is applied in place, one array at a time, so
+        the rebuild makes no second copy of the state or the wall history; a subset (outlet
+        deletions) is gathered into new arrays.
+        """
+        n = self._pos.shape[0]
         s = self._n_slots
-        rows = (perm[:, None] * s + np.arange(s)[None, :]).reshape(-1)
-        self._wkey = np.ascontiguousarray(self._wkey[rows])
-        self._whist = np.ascontiguousarray(self._whist[rows])
+        if perm.shape[0] == n and n > 0:
+            done = np.empty(n, dtype=np.uint8)
+            for name in (*self._PER_PARTICLE, "_wkey", "_whist"):
+                a = getattr(self, name)
+                if not a.flags.c_contiguous:
+                    a = np.ascontiguousarray(a)
+                    setattr(self, name, a)
+                _neighbors.permute_rows(a.reshape(n, -1), perm, done)
+        else:
+            for name in self._PER_PARTICLE:
+                setattr(self, name, np.ascontiguousarray(getattr(self, name)[perm]))
+            k = perm.shape[0]
+            self._wkey = np.ascontiguousarray(self._wkey.reshape(n, s)[perm].reshape(k * s))
+            self._whist = np.ascontiguousarray(
+                self._whist.reshape(n, -1)[perm].reshape(k * s, self._whist.shape[1])
+            )
         self._mesh_on_permute(perm)
 
     def _rebuild(self):
@@ -546,12 +584,14 @@ class Simulation(MeshWallsMixin):
         )  # fmt: skip
         perm, cell_start = _neighbors.sort_by_cell(self._pos, grid_lo, size, counts)
         self._permute(perm)
-        start, nbr = _neighbors.build_half_list(
+        # threads pay off only for large systems: waking them costs more than a small rebuild
+        threaded = numba.get_num_threads() > 1 and n >= config.THREADED_REBUILD_MIN_PARTICLES
+        build = _neighbors.build_half_list if threaded else _neighbors.build_half_list_serial
+        carry = _neighbors.carry_history if threaded else _neighbors.carry_history_serial
+        start, nbr = build(
             self._pos, self._rad, cut_extra, self._period, grid_lo, size, counts, cell_start
         )
-        hist = _neighbors.carry_history(
-            self._origin, start, nbr, self._start, self._nbr, self._hist
-        )
+        hist = carry(self._origin, start, nbr, self._start, self._nbr, self._hist)
         self._start, self._nbr, self._hist = start, nbr, hist
         self._origin = np.arange(n, dtype=np.int64)
         self._xref = self._pos.copy()
@@ -562,38 +602,33 @@ class Simulation(MeshWallsMixin):
         n = self._pos.shape[0]
         t = numba.get_num_threads()
         nw = len(self._walls)
-        if self._bufs is None or self._bufs[0].shape[:2] != (t, n) or self._bufs[2].shape[1] != nw:
-            self._bufs = (
-                np.zeros((t, n, 3)),
-                np.zeros((t, n, 3)),
-                np.zeros((t, nw, 3)),
-                np.zeros((t, nw, 3)),
-                np.zeros((t, _step.N_STATS)),
-            )
         self._bounds = np.linspace(0, n, t + 1).round().astype(np.int64)
+        # chunk t reads and writes only rows bounds[t] .. bounds[t + 1] - 1 of fb[t], tb[t]:
+        # np.zeros leaves the other rows as untouched (non-resident) pages
+        if self._bufs is None or self._bufs[0].shape[:2] != (t, n) or self._bufs[2].shape[1] != nw:
+            fb, tb = np.zeros((t, n, 3)), np.zeros((t, n, 3))
+            wb = (np.zeros((t, nw, 3)), np.zeros((t, nw, 3)), np.zeros((t, _step.N_STATS)))
+        else:
+            fb, tb, wb = self._bufs[0], self._bufs[1], self._bufs[2:5]
+        self._bufs = None  # free the old spill layout before the new one is made
+        spill_base, in_start, in_row = _step.spill_layout(self._start, self._nbr, self._bounds)
+        spill = np.zeros((in_row.shape[0], 6))
+        self._bufs = (fb, tb, *wb, spill, spill_base, in_start, in_row)
         self._mesh_on_rebuild(t)
 
     def _check_initial_overlaps(self):
         new = self._is_new
         if not new.any():
             return
-        start, nbr = self._start, self._nbr
-        rows = np.repeat(np.arange(self._pos.shape[0]), np.diff(start))
-        sel = new[rows] | new[nbr]
-        i, j = rows[sel], nbr[sel].astype(np.int64)
-        if i.size:
-            d = self._pos[i] - self._pos[j]
-            per = self._period
-            d = np.where(per > 0, d - per * np.floor(d / np.where(per > 0, per, 1.0) + 0.5), d)
-            dist = np.linalg.norm(d, axis=1)
-            ratio = (self._rad[i] + self._rad[j] - dist) / np.minimum(self._rad[i], self._rad[j])
-            k = int(np.argmax(ratio))
-            if ratio[k] > config.INITIAL_OVERLAP_LIMIT:
-                raise ValueError(
-                    f"initial overlap must be <= {config.INITIAL_OVERLAP_LIMIT:.0%} of the smaller "
-                    f"radius, got {ratio[k]:.3g} between particles {int(self._pid[i[k]])} and "
-                    f"{int(self._pid[j[k]])}; place them further apart (e.g. with Simulation.fill)"
-                )
+        ratio, i, j = _neighbors.largest_new_overlap(
+            self._pos, self._rad, self._start, self._nbr, new, self._period
+        )
+        if ratio > config.INITIAL_OVERLAP_LIMIT:
+            raise ValueError(
+                f"initial overlap must be <= {config.INITIAL_OVERLAP_LIMIT:.0%} of the smaller "
+                f"radius, got {ratio:.3g} between particles {int(self._pid[i])} and "
+                f"{int(self._pid[j])}; place them further apart (e.g. with Simulation.fill)"
+            )
         ratio, k = self._mesh_initial_overlaps(new)
         if ratio > config.INITIAL_OVERLAP_LIMIT:
             raise ValueError(

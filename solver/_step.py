@@ -1,9 +1,14 @@
 """The time-step kernels: contact forces (pairs and walls), velocity Verlet, the multi-step loop.
 
-Parallel layout: particles are split into ``T`` contiguous chunks (one per thread); chunk t
-computes every pair of the half list owned by its particles and the wall contacts of its
-particles, writing into its own force/torque buffers ``fb[t]``, ``tb[t]`` and wall buffers
-``wfb[t]``, ``wtb[t]``; a second parallel pass sums the buffers in a fixed order. No two threads
+Parallel layout: particles are split into ``T`` contiguous chunks (one per thread) of the
+cell-sorted order; chunk t computes every pair of the half list owned by its particles and the
+wall contacts of its particles. Forces and torques on chunk t's own particles go into rows
+``lo_t .. hi_t - 1`` of its buffers ``fb[t]``, ``tb[t]`` (only those rows are ever zeroed or read,
+so the untouched rows of the other chunks cost no memory traffic and, allocated by ``np.zeros``,
+no resident pages); the reaction of a pair whose partner j lies in a later chunk (j >= hi_t) goes
+into that pair's own row of the spill buffer (rows assigned at each rebuild in list order, see
+:func:`spill_layout`), and wall loads into ``wfb[t]``, ``wtb[t]``. A second parallel pass gives
+each particle its own-chunk row plus its incoming spill rows, in a fixed order. No two threads
 write the same memory, and the same thread count always gives the same result.
 """
 
@@ -41,10 +46,11 @@ MESH_CAPACITY_FULL = 6
 @njit(cache=True)
 def _pair_forces_chunk(
     rolling, cohesion, prm, pos, vel, omg, rad, mass, inertia, mat, start, nbr, hist,
-    period, fb, tb, t, lo, hi, dt, g_mag, range_extra,
+    period, fb, tb, spill, slot0, t, lo, hi, dt, g_mag, range_extra,
 ):  # fmt: skip
     ncont = 0
     max_ovl = 0.0
+    slot = slot0  # next spill row: one per list entry with j >= hi, in list order
     for i in range(lo, hi):
         xi = pos[i, 0]
         yi = pos[i, 1]
@@ -60,6 +66,10 @@ def _pair_forces_chunk(
         tzi = 0.0
         for e in range(start[i], start[i + 1]):
             j = nbr[e]
+            srow = -1
+            if j >= hi:
+                srow = slot
+                slot += 1
             dx = min_image(xi - pos[j, 0], period[0])
             dy = min_image(yi - pos[j, 1], period[1])
             dz = min_image(zi - pos[j, 2], period[2])
@@ -120,12 +130,20 @@ def _pair_forces_chunk(
             txi += -a_i * cx + mx
             tyi += -a_i * cy + my
             tzi += -a_i * cz + mz
-            fb[t, j, 0] -= fx
-            fb[t, j, 1] -= fy
-            fb[t, j, 2] -= fz
-            tb[t, j, 0] += -a_j * cx - mx
-            tb[t, j, 1] += -a_j * cy - my
-            tb[t, j, 2] += -a_j * cz - mz
+            if srow < 0:
+                fb[t, j, 0] -= fx
+                fb[t, j, 1] -= fy
+                fb[t, j, 2] -= fz
+                tb[t, j, 0] += -a_j * cx - mx
+                tb[t, j, 1] += -a_j * cy - my
+                tb[t, j, 2] += -a_j * cz - mz
+            else:
+                spill[srow, 0] = -fx
+                spill[srow, 1] = -fy
+                spill[srow, 2] = -fz
+                spill[srow, 3] = -a_j * cx - mx
+                spill[srow, 4] = -a_j * cy - my
+                spill[srow, 5] = -a_j * cz - mz
         fb[t, i, 0] += fxi
         fb[t, i, 1] += fyi
         fb[t, i, 2] += fzi
@@ -158,7 +176,10 @@ def compute_forces(
     wall_hist : tuple
         key (n * S,) int64, hist (n * S, HIST_WIDTH) float.
     bufs : tuple
-        fb (T, n, 3) N, tb (T, n, 3) N m, wfb (T, nw, 3) N, wtb (T, nw, 3) N m, stats (T, N_STATS).
+        fb (T, n, 3) N, tb (T, n, 3) N m (chunk t uses rows bounds[t] .. bounds[t + 1] - 1 of
+        fb[t], tb[t]), wfb (T, nw, 3) N, wtb (T, nw, 3) N m, stats (T, N_STATS), then the spill
+        layout of :func:`spill_layout`: spill (S, 6) N and N m, spill_base (T + 1,) int64,
+        in_start (n + 1,) int64, in_row (S,) int64.
     bounds : (T + 1,) int64
         Chunk boundaries over particles.
     period : (3,) float
@@ -171,19 +192,21 @@ def compute_forces(
     pos, vel, omg, rad, mass, inertia, mat = state
     start, nbr, hist = nbl
     wkey, whist = wall_hist
-    fb, tb, wfb, wtb, stats = bufs
+    fb, tb, wfb, wtb, stats = bufs[0], bufs[1], bufs[2], bufs[3], bufs[4]
+    spill, spill_base = bufs[5], bufs[6]
     n_slots = wkey.shape[0] // max(pos.shape[0], 1)
     n_chunks = bounds.shape[0] - 1
     for t in prange(n_chunks):
-        fb[t, :, :] = 0.0
-        tb[t, :, :] = 0.0
-        wfb[t, :, :] = 0.0
-        wtb[t, :, :] = 0.0
         lo = bounds[t]
         hi = bounds[t + 1]
+        fb[t, lo:hi, :] = 0.0
+        tb[t, lo:hi, :] = 0.0
+        spill[spill_base[t] : spill_base[t + 1], :] = 0.0  # rows of pairs not touching stay 0
+        wfb[t, :, :] = 0.0
+        wtb[t, :, :] = 0.0
         npair, max_ovl = _pair_forces_chunk(
             rolling, cohesion, prm, pos, vel, omg, rad, mass, inertia, mat, start, nbr, hist,
-            period, fb, tb, t, lo, hi, dt, g_mag, range_extra,
+            period, fb, tb, spill, spill_base[t], t, lo, hi, dt, g_mag, range_extra,
         )  # fmt: skip
         nwall, status, wovl = walls_chunk(
             rolling, cohesion, prm, walls, state, wall_hist, n_slots, (fb, tb, wfb, wtb), t,
@@ -227,28 +250,96 @@ def wall_overlap_max(walls, pos, rad, lo, hi):
     return best
 
 
+@njit(cache=True)
+def spill_layout(start, nbr, bounds):
+    """Spill rows of a half list split into chunks (called at each rebuild).
+
+    Every list entry e of chunk t whose partner j = nbr[e] lies beyond the chunk (j >= hi_t)
+    gets its own spill row, numbered in list order from ``spill_base[t]``; the force kernel
+    walks the entries in the same order. ``in_row[in_start[j]:in_start[j + 1]]`` are the rows
+    aimed at particle j, in increasing order (the order in which they are summed).
+
+    Returns
+    -------
+    spill_base : (T + 1,) int64
+    in_start : (n + 1,) int64
+    in_row : (S,) int64
+    """
+    n = start.shape[0] - 1
+    n_chunks = bounds.shape[0] - 1
+    spill_base = np.zeros(n_chunks + 1, dtype=np.int64)
+    in_start = np.zeros(n + 1, dtype=np.int64)
+    for t in range(n_chunks):
+        hi = bounds[t + 1]
+        c = 0
+        for e in range(start[bounds[t]], start[hi]):
+            j = nbr[e]
+            if j >= hi:
+                c += 1
+                in_start[j + 1] += 1
+        spill_base[t + 1] = spill_base[t] + c
+    for i in range(n):
+        in_start[i + 1] += in_start[i]
+    fill = in_start[:-1].copy()
+    in_row = np.empty(spill_base[n_chunks], dtype=np.int64)
+    r = 0
+    for t in range(n_chunks):
+        hi = bounds[t + 1]
+        for e in range(start[bounds[t]], start[hi]):
+            j = nbr[e]
+            if j >= hi:
+                in_row[fill[j]] = r
+                fill[j] += 1
+                r += 1
+    return spill_base, in_start, in_row
+
+
 @njit(cache=True, parallel=True)
 def reduce_and_kick(state, inv_mass, inv_inertia, frc, trq, bufs, bounds, gravity, half_dt):
-    """Sum the thread buffers in chunk order, add gravity, and kick velocities by half a step."""
+    """Total force and torque of each particle (its chunk's row, then its incoming spill rows,
+    plus gravity) and, when ``half_dt`` != 0, a half kick of the velocities."""
     pos, vel, omg, rad, mass, inertia, mat = state
-    fb, tb, wfb, wtb, stats = bufs
-    n_buf = fb.shape[0]
+    fb, tb, stats = bufs[0], bufs[1], bufs[4]
+    spill, in_start, in_row = bufs[5], bufs[7], bufs[8]
+    kick = half_dt != 0.0
     n_chunks = bounds.shape[0] - 1
     for t in prange(n_chunks):
         bad = 0
         for i in range(bounds[t], bounds[t + 1]):
-            for a in range(3):
-                f = mass[i] * gravity[a]
-                m = 0.0
-                for u in range(n_buf):
-                    f += fb[u, i, a]
-                    m += tb[u, i, a]
-                frc[i, a] = f
-                trq[i, a] = m
-                vel[i, a] += half_dt * f * inv_mass[i]
-                omg[i, a] += half_dt * m * inv_inertia[i]
-                if not (math.isfinite(f) and math.isfinite(vel[i, a])):
-                    bad = 1
+            fx = fb[t, i, 0] + mass[i] * gravity[0]
+            fy = fb[t, i, 1] + mass[i] * gravity[1]
+            fz = fb[t, i, 2] + mass[i] * gravity[2]
+            mx = tb[t, i, 0]
+            my = tb[t, i, 1]
+            mz = tb[t, i, 2]
+            for k in range(in_start[i], in_start[i + 1]):
+                r = in_row[k]
+                fx += spill[r, 0]
+                fy += spill[r, 1]
+                fz += spill[r, 2]
+                mx += spill[r, 3]
+                my += spill[r, 4]
+                mz += spill[r, 5]
+            frc[i, 0] = fx
+            frc[i, 1] = fy
+            frc[i, 2] = fz
+            trq[i, 0] = mx
+            trq[i, 1] = my
+            trq[i, 2] = mz
+            if kick:
+                a = half_dt * inv_mass[i]
+                b = half_dt * inv_inertia[i]
+                vel[i, 0] += a * fx
+                vel[i, 1] += a * fy
+                vel[i, 2] += a * fz
+                omg[i, 0] += b * mx
+                omg[i, 1] += b * my
+                omg[i, 2] += b * mz
+            if not (
+                math.isfinite(fx + fy + fz + mx + my + mz)
+                and math.isfinite(vel[i, 0] + vel[i, 1] + vel[i, 2])
+            ):
+                bad = 1
         stats[t, S_NONFINITE] = bad
 
 
@@ -280,6 +371,89 @@ def kick_drift(state, inv_mass, inv_inertia, frc, trq, xref, bounds, dt, out_kin
         chunk_outlet[t] = hit
 
 
+@njit(cache=True, parallel=True)
+def finish_and_drift(state, inv_mass, inv_inertia, frc, trq, xref, bufs, bounds, gravity, dt,
+                     drift, out_kind, out_data, chunk_disp2, chunk_outlet):  # fmt: skip
+    """End of a step and, when ``drift``, the first half of the next one, in one pass.
+
+    Per particle: total force and torque (its chunk's row, its incoming spill rows, gravity),
+    the closing half kick; then, when ``drift``, the opening half kick of the next step with the
+    same forces and the full drift, with the largest squared displacement since the last rebuild
+    and whether a particle entered an outlet per chunk (as :func:`kick_drift`).
+    """
+    pos, vel, omg, rad, mass, inertia, mat = state
+    fb, tb, stats = bufs[0], bufs[1], bufs[4]
+    spill, in_start, in_row = bufs[5], bufs[7], bufs[8]
+    half_dt = 0.5 * dt
+    n_chunks = bounds.shape[0] - 1
+    for t in prange(n_chunks):
+        bad = 0
+        best = 0.0
+        hit = 0
+        for i in range(bounds[t], bounds[t + 1]):
+            fx = fb[t, i, 0] + mass[i] * gravity[0]
+            fy = fb[t, i, 1] + mass[i] * gravity[1]
+            fz = fb[t, i, 2] + mass[i] * gravity[2]
+            mx = tb[t, i, 0]
+            my = tb[t, i, 1]
+            mz = tb[t, i, 2]
+            for k in range(in_start[i], in_start[i + 1]):
+                r = in_row[k]
+                fx += spill[r, 0]
+                fy += spill[r, 1]
+                fz += spill[r, 2]
+                mx += spill[r, 3]
+                my += spill[r, 4]
+                mz += spill[r, 5]
+            frc[i, 0] = fx
+            frc[i, 1] = fy
+            frc[i, 2] = fz
+            trq[i, 0] = mx
+            trq[i, 1] = my
+            trq[i, 2] = mz
+            a = half_dt * inv_mass[i]
+            b = half_dt * inv_inertia[i]
+            vx = vel[i, 0] + a * fx
+            vy = vel[i, 1] + a * fy
+            vz = vel[i, 2] + a * fz
+            if not (math.isfinite(fx + fy + fz + mx + my + mz) and math.isfinite(vx + vy + vz)):
+                bad = 1
+            wx = omg[i, 0] + b * mx
+            wy = omg[i, 1] + b * my
+            wz = omg[i, 2] + b * mz
+            if drift:
+                vx += a * fx
+                vy += a * fy
+                vz += a * fz
+                wx += b * mx
+                wy += b * my
+                wz += b * mz
+                x = pos[i, 0] + dt * vx
+                y = pos[i, 1] + dt * vy
+                z = pos[i, 2] + dt * vz
+                pos[i, 0] = x
+                pos[i, 1] = y
+                pos[i, 2] = z
+                dx = x - xref[i, 0]
+                dy = y - xref[i, 1]
+                dz = z - xref[i, 2]
+                d2 = dx * dx + dy * dy + dz * dz
+                if d2 > best:
+                    best = d2
+                for k in range(out_kind.shape[0]):
+                    if inside_region(out_kind[k], out_data[k], x, y, z):
+                        hit = 1
+            vel[i, 0] = vx
+            vel[i, 1] = vy
+            vel[i, 2] = vz
+            omg[i, 0] = wx
+            omg[i, 1] = wy
+            omg[i, 2] = wz
+        stats[t, S_NONFINITE] = bad
+        chunk_disp2[t] = best
+        chunk_outlet[t] = hit
+
+
 @njit(cache=True)
 def advance(
     rolling, cohesion, nsteps, resume, prm, state, inv_mass, inv_inertia, frc, trq, xref,
@@ -293,7 +467,8 @@ def advance(
     (``OUTLET_HIT``); the caller rebuilds and calls again with ``resume=True``, which completes
     that step. Stops after a step whose largest overlap passes ``overlap_stop``
     (``OVERLAP_LIMIT``), that produced a non-finite value (``NONFINITE``) or ran out of wall
-    history slots (``WALL_SLOTS_FULL``).
+    history slots (``WALL_SLOTS_FULL``). The closing half kick of a step and the opening half
+    kick and drift of the next run as one parallel pass (:func:`finish_and_drift`).
 
     Returns
     -------
@@ -312,31 +487,35 @@ def advance(
     n_chunks = bounds.shape[0] - 1
     chunk_disp2 = np.zeros(n_chunks)
     chunk_outlet = np.zeros(n_chunks, dtype=np.int64)
-    fb, tb, wfb, wtb, stats = bufs
+    wfb, wtb, stats = bufs[2], bufs[3], bufs[4]
     half_skin2 = half_skin * half_skin
+    if nsteps > 0 and not resume:
+        kick_drift(state, inv_mass, inv_inertia, frc, trq, xref, bounds, dt, out_kind,
+                   out_data, chunk_disp2, chunk_outlet)  # fmt: skip
+        advance_meshes(walls, 0, dt)
+        if chunk_disp2.max() > half_skin2:
+            return 0, NEED_REBUILD
+        if chunk_outlet.max() > 0:
+            return 0, OUTLET_HIT
     for s in range(nsteps):
-        if not (s == 0 and resume):
-            kick_drift(state, inv_mass, inv_inertia, frc, trq, xref, bounds, dt, out_kind,
-                       out_data, chunk_disp2, chunk_outlet)  # fmt: skip
-            advance_meshes(walls, s, dt)
-            if chunk_disp2.max() > half_skin2:
-                return s, NEED_REBUILD
-            if chunk_outlet.max() > 0:
-                return s, OUTLET_HIT
         compute_forces(rolling, cohesion, prm, state, nbl, walls, wall_hist, bufs, bounds,
                        period, dt, g_mag, range_extra)  # fmt: skip
-        reduce_and_kick(state, inv_mass, inv_inertia, frc, trq, bufs, bounds, gravity, 0.5 * dt)
         npair = 0.0
         nwall = 0.0
         ovl = 0.0
-        bad = 0.0
         full = 0.0
         for t in range(n_chunks):
             npair += stats[t, S_PAIR_CONTACTS]
             nwall += stats[t, S_WALL_CONTACTS]
             ovl = max(ovl, stats[t, S_MAX_OVERLAP])
-            bad = max(bad, stats[t, S_NONFINITE])
             full = max(full, stats[t, S_OVERFLOW])
+        stop = full > 0 or ovl > overlap_stop
+        drift = s + 1 < nsteps and not stop
+        finish_and_drift(state, inv_mass, inv_inertia, frc, trq, xref, bufs, bounds, gravity,
+                         dt, drift, out_kind, out_data, chunk_disp2, chunk_outlet)  # fmt: skip
+        bad = 0.0
+        for t in range(n_chunks):
+            bad = max(bad, stats[t, S_NONFINITE])
         for w in range(wall_force.shape[0]):
             for a in range(3):
                 f = 0.0
@@ -358,6 +537,12 @@ def advance(
             return s + 1, WALL_SLOTS_FULL
         if ovl > overlap_stop:
             return s + 1, OVERLAP_LIMIT
+        if drift:
+            advance_meshes(walls, s + 1, dt)
+            if chunk_disp2.max() > half_skin2:
+                return s + 1, NEED_REBUILD
+            if chunk_outlet.max() > 0:
+                return s + 1, OUTLET_HIT
     return nsteps, DONE
 
 
@@ -369,21 +554,11 @@ def forces_only(
     """Evaluate forces for the current state without moving anything (start of a run)."""
     rolling = literally(rolling)
     cohesion = literally(cohesion)
-    pos, vel, omg, rad, mass, inertia, mat = state
-    fb, tb, wfb, wtb, stats = bufs
+    wfb, wtb, stats = bufs[2], bufs[3], bufs[4]
     n_chunks = bounds.shape[0] - 1
     compute_forces(rolling, cohesion, prm, state, nbl, walls, wall_hist, bufs, bounds, period,
                    dt, g_mag, range_extra)  # fmt: skip
-    n = pos.shape[0]
-    for i in range(n):
-        for a in range(3):
-            f = mass[i] * gravity[a]
-            m = 0.0
-            for u in range(fb.shape[0]):
-                f += fb[u, i, a]
-                m += tb[u, i, a]
-            frc[i, a] = f
-            trq[i, a] = m
+    reduce_and_kick(state, state[4], state[4], frc, trq, bufs, bounds, gravity, 0.0)
     npair = 0.0
     nwall = 0.0
     ovl = 0.0

@@ -18,6 +18,11 @@ DT_RAYLEIGH_FRACTION_MAX = 0.4
 #: 0.2 mm on 1 mm spheres) balances list length against rebuild frequency for dense beds.
 SKIN_RADIUS_FRACTION = 0.1
 
+#: Neighbour-list rebuilds of fewer particles than this run on one thread. A threaded call from
+#: Python cost 30-50 us at 1 thread and 1.5-2.6 ms at 2 threads on the shared 2-core box under
+#: load 11 (2026-12-12), more than building the list of a small system serially.
+THREADED_REBUILD_MIN_PARTICLES = 50_000
+
 #: Warn once per run when the largest overlap passes this fraction of the smaller radius
 #: (Hertz theory assumes small strains; 1 % is the usual stiffness-reduction criterion).
 OVERLAP_WARN_RATIO = 0.01

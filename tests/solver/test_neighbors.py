@@ -91,3 +91,21 @@ def test_min_image_and_wrap():
     np.testing.assert_allclose(pos, [[0.001, 0.009, 5.0]], atol=1e-15)
     assert _neighbors.min_image(0.029, 0.03) == 0.029 - 0.03
     assert _neighbors.min_image(0.029, 0.0) == 0.029
+
+
+def test_in_place_row_permutation_equals_a_gather():
+    rng = np.random.default_rng(7)
+    for n, w in ((1, 3), (2, 1), (57, 3), (200, 28)):
+        full = rng.permutation(n)
+        partial = np.arange(n)  # some fixed points, the rest shuffled among themselves
+        moved = rng.choice(n, n // 2, replace=False)
+        partial[moved] = rng.permutation(moved)
+        for perm in (full, partial):
+            for a in (
+                rng.normal(size=(n, w)),
+                rng.integers(-9, 9, (n, w)),
+                rng.random((n, w)) > 0.5,
+            ):
+                want = a[perm].copy()
+                _neighbors.permute_rows(a, perm, np.empty(n, dtype=np.uint8))
+                assert np.array_equal(a, want)

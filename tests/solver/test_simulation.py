@@ -443,6 +443,9 @@ def test_bad_inputs_raise_clear_errors():
         Simulation(mats, {("m", "glass"): Interaction(0.5, 0.3)})
     with pytest.raises(ValueError, match=r"periodic\['x'\] must be \(lo, hi\) with hi > lo"):
         Simulation(mats, inter, periodic={"x": (1.0, 0.0)})
+    for bad in (0.0, -0.1, float("nan"), "wide"):
+        with pytest.raises(ValueError, match=r"skin_fraction must be a finite number > 0"):
+            Simulation(mats, inter, skin_fraction=bad)
 
 
 def test_overlap_limit_stops_the_run_with_advice():

@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from solver import Interaction, Material, Simulation
+from solver._step import spill_layout
 
 E, NU, RHO = 1e7, 0.3, 2500.0
 MU, MU_R, REST = 0.4, 0.1, 0.5
@@ -71,7 +72,7 @@ def reference_forces(pos, vel, omg, rad, mass, dt, period, gravity, rolling):
     return f, t
 
 
-def _packing(rolling, seed=0, layers=4, periodic=True):
+def _packing(rolling, seed=0, layers=4, periodic=True, skin=None):
     """A jittered simple-cubic packing (spacing 2 mm, radii 0.995-1.015 mm): about half of the
     neighbour pairs overlap by up to 4 %."""
     mat = Material("m", density=RHO, youngs_modulus=E, poisson_ratio=NU)
@@ -79,7 +80,13 @@ def _packing(rolling, seed=0, layers=4, periodic=True):
     L = 0.002 * 4
     per = {"x": (0.0, L), "y": (0.0, L)} if periodic else None
     sim = Simulation(
-        [mat], inter, gravity=(0, 0, -9.81), dt=2e-5, periodic=per, rolling_model=rolling
+        [mat],
+        inter,
+        gravity=(0, 0, -9.81),
+        dt=2e-5,
+        periodic=per,
+        rolling_model=rolling,
+        skin_fraction=skin,
     )
     rng = np.random.default_rng(seed)
     g = (np.arange(4) + 0.5) * 0.002
@@ -93,10 +100,20 @@ def _packing(rolling, seed=0, layers=4, periodic=True):
     return sim
 
 
+@pytest.mark.parametrize("threads", [1, 2])
 @pytest.mark.parametrize("rolling", ["constant-torque", "epsd"])
-def test_forces_match_numpy_pair_loop(rolling):
-    sim = _packing(rolling)
-    sim.run(0.0)  # builds the list and evaluates the forces of the current state
+def test_forces_match_numpy_pair_loop(rolling, threads):
+    if threads > numba.config.NUMBA_NUM_THREADS:
+        pytest.skip("needs 2 numba threads")
+    old = numba.get_num_threads()
+    numba.set_num_threads(threads)
+    try:
+        sim = _packing(rolling)
+        sim.run(0.0)  # builds the list and evaluates the forces of the current state
+    finally:
+        numba.set_num_threads(old)
+    if threads == 2:  # pairs across the chunk boundary go through the spill rows
+        assert sim._bufs[5].shape[0] > 10
     assert sim.pair_contact_count > 20
     period = np.array([0.008, 0.008, 0.0])
     f_ref, t_ref = reference_forces(
@@ -129,3 +146,43 @@ def test_same_threads_identical_and_one_vs_two_threads_agree_to_round_off():
     c = _settle_run(1)
     for x, y in zip(a, c, strict=True):
         np.testing.assert_allclose(x, y, rtol=1e-9, atol=1e-9 * np.abs(y).max())
+
+
+def test_spill_layout_matches_a_direct_count():
+    """Spill rows: one per half-list entry whose partner lies beyond its chunk, in list order;
+    the rows aimed at each particle listed in increasing order."""
+    rng = np.random.default_rng(3)
+    n = 50
+    rows = [np.sort(rng.choice(np.arange(i + 1, n), min(n - i - 1, rng.integers(0, 6)),
+                               replace=False)) for i in range(n)]  # fmt: skip
+    start = np.zeros(n + 1, dtype=np.int64)
+    start[1:] = np.cumsum([len(r) for r in rows])
+    nbr = np.concatenate(rows).astype(np.int32)
+    bounds = np.array([0, 17, 33, 50], dtype=np.int64)
+    spill_base, in_start, in_row = spill_layout(start, nbr, bounds)
+    expected_targets = []
+    base = [0]
+    for t in range(3):
+        hi = bounds[t + 1]
+        for i in range(bounds[t], hi):
+            expected_targets += [int(j) for j in rows[i] if j >= hi]
+        base.append(len(expected_targets))
+    assert spill_base.tolist() == base
+    targets = np.array(expected_targets)
+    for j in range(n):
+        got = in_row[in_start[j] : in_start[j + 1]]
+        assert got.tolist() == np.flatnonzero(targets == j).tolist()
+
+
+def test_skin_does_not_change_the_physics():
+    """A wide skin (fewer rebuilds, longer list) gives the same trajectory to round-off."""
+    out = []
+    for skin in (0.1, 0.6):
+        sim = _packing("epsd", seed=4, layers=6, skin=skin)
+        sim.add_plane((0, 0, 0), (0, 0, 1), "m")
+        report = sim.run(300 * sim.dt)
+        out.append((sim.positions, sim.velocities, report.rebuilds))
+    (pa, va, ra), (pb, vb, rb) = out
+    assert rb < ra
+    np.testing.assert_allclose(pa, pb, rtol=0, atol=1e-9 * np.abs(pa).max())
+    np.testing.assert_allclose(va, vb, rtol=0, atol=1e-8 * np.abs(va).max())
