@@ -14,8 +14,11 @@ DT_RAYLEIGH_FRACTION = 0.15
 #: 40 % the Hertz contact is resolved by too few steps (energy drift, lost restitution).
 DT_RAYLEIGH_FRACTION_MAX = 0.4
 
-#: Verlet skin as a fraction of the largest radius. 10 % of the radius (LAMMPS' bench uses
-#: 0.2 mm on 1 mm spheres) balances list length against rebuild frequency for dense beds.
+#: Default Verlet skin as a fraction of the largest radius (``Simulation(skin_fraction=...)``
+#: overrides it). 10 % keeps the list short for dense, slow beds, which rebuild rarely (the
+#: settled benchmark bed: 3-4 rebuilds per 1,200 steps); LAMMPS' bench uses 0.2 mm, i.e. 20 % of
+#: its 1 mm radius. Fast, dilute flows want more: a heap poured at up to 1.5 m/s rebuilt 3,521
+#: times at 10 % and 861 times at 50 % over the same 4-batch pour (4x less CPU).
 SKIN_RADIUS_FRACTION = 0.1
 
 #: Neighbour-list rebuilds of fewer particles than this run on one thread. A threaded call from

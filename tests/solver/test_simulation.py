@@ -473,9 +473,11 @@ def heap_angle(rolling_friction: float, n_batches: int = 24, seed: int = 0) -> f
     }
     floor = Material("floor", density=2500.0, youngs_modulus=5e6, poisson_ratio=0.3)
     ly = 0.0105
+    # a wide skin: the grains fall at up to 1.5 m/s, and the default 10 % skin rebuilt the list
+    # every few steps (4-batch pour: 3,521 rebuilds at 0.1, 861 at 0.5; 4x less CPU)
     sim = Simulation(
         [mat, floor], inter, gravity=(0, 0, -9.81), periodic={"y": (0.0, ly)},
-        rolling_model="constant-torque",
+        rolling_model="constant-torque", skin_fraction=0.5,
     )  # fmt: skip
     sim.add_plane((0, 0, 0), (0, 0, 1), "floor")
     sim.add_outlet(Box((-1, -1, -1), (-0.09, 1, 1)))
