@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
+import numba
 import numpy as np
 import pytest
 from scipy.integrate import quad
@@ -509,8 +510,15 @@ def heap_angle(rolling_friction: float, n_batches: int = 24, seed: int = 0) -> f
 
 @pytest.mark.slow
 def test_angle_of_repose_rises_with_rolling_friction():
-    low = heap_angle(0.02)
-    high = heap_angle(0.3)
+    # one thread: for ~1,000 grains two threads only add the wait for the second thread at
+    # every parallel region (milliseconds each on a loaded machine)
+    old = numba.get_num_threads()
+    numba.set_num_threads(1)
+    try:
+        low = heap_angle(0.02)
+        high = heap_angle(0.3)
+    finally:
+        numba.set_num_threads(old)
     print(f"angle of repose: mu_r 0.02 -> {low:.1f} deg, mu_r 0.3 -> {high:.1f} deg")
     assert high > low + 5.0
     assert 10.0 < low < 45.0
