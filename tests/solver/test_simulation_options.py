@@ -39,9 +39,9 @@ def test_a_larger_skin_rebuilds_less_and_gives_the_same_trajectories():
     assert np.allclose(v1, v2, rtol=0, atol=1e-6)
 
 
-@pytest.mark.parametrize("bad", [0.0, -0.1, 3.0, "0.2"])
+@pytest.mark.parametrize("bad", [0.0, -0.1, float("nan"), "thin"])
 def test_bad_skin_fraction_is_refused(bad):
-    with pytest.raises(ValueError, match="skin_fraction must be in"):
+    with pytest.raises(ValueError, match="skin_fraction must be a finite number > 0"):
         _gas(bad)
 
 
