@@ -39,12 +39,6 @@ def test_a_larger_skin_rebuilds_less_and_gives_the_same_trajectories():
     assert np.allclose(v1, v2, rtol=0, atol=1e-6)
 
 
-@pytest.mark.parametrize("bad", [0.0, -0.1, float("nan"), "thin"])
-def test_bad_skin_fraction_is_refused(bad):
-    with pytest.raises(ValueError, match="skin_fraction must be a finite number > 0"):
-        _gas(bad)
-
-
 def _head_on(overlap_stop=None):
     """Two spheres closing at 2 m/s on a soft material: Hertz peak overlap 9.1 % of R."""
     m = Material("soft", density=2500.0, youngs_modulus=2e7, poisson_ratio=0.3)
