@@ -177,6 +177,49 @@ def contact_law(
     mx, my, mz : float
         Rolling-resistance torque on i, N m.
     """
+    touching, fx, fy, fz, mx, my, mz, _ = contact_law_dissipation(
+        rolling, cohesion, p, nx, ny, nz, delta, r_eff, m_eff, i_eff, m_min, vx, vy, vz,
+        wx, wy, wz, hist, row, dt, g_mag,
+    )  # fmt: skip
+    return touching, fx, fy, fz, mx, my, mz
+
+
+#: Solid spheres (I = 2/5 m r^2): the effective mass of the tangential motion of the contact
+#: point, 1/m_t = 1/m_i + 1/m_j + r_i^2/I_i + r_j^2/I_j, is 2/7 m*, and the inertia of the
+#: relative rotation under a couple, 1/I = 1/I_i + 1/I_j, is 2/7 of the rolling inertia i_eff
+#: (Ai et al., I_i + m_i r_i^2 per sphere).
+_SOLID_SPHERE_FRACTION = 2.0 / 7.0
+
+
+@njit(cache=True, inline="always")
+def contact_law_dissipation(
+    rolling, cohesion, p, nx, ny, nz, delta, r_eff, m_eff, i_eff, m_min, vx, vy, vz, wx, wy, wz,
+    hist, row, dt, g_mag,
+):  # fmt: skip
+    """:func:`contact_law` plus the energy the contact dissipates in this step (J, last value).
+
+    The dissipative terms are accumulated directly (the elastic parts, the Hertz/JKR normal
+    force and the tangential and rolling springs below their caps, are conservative and
+    contribute nothing):
+
+    - normal dashpot: -F_d,n . u_n dt (F_d,n the damping part of the normal force);
+    - tangential: below the Coulomb cap the dashpot, -F_d,t . u_t dt; on a step where the cap
+      acts, the work of the capped force minus the change of the spring energy,
+      -F_t . u_t dt - S_t (|h_new|^2 - |h_old|^2) / 2 (slip and truncation of the spring);
+    - rolling: constant torque -M . u_r dt; EPSD like the tangential slot (dashpot below the cap,
+      work minus spring-energy change on capped steps);
+    - the energy the Mindlin and EPSD springs lose (or gain) when their stiffness changes with
+      the overlap at fixed spring length: (S_prev - S) |h|^2 / 2 (likewise for a default
+      rolling stiffness, which scales with S_n).
+
+    u is the relative velocity at the full step, estimated as the half-step velocity given
+    here plus half a step of the acceleration this contact's own force gives the pair
+    (normal: F_n / m*; for solid spheres tangential F_t / (2/7 m*) and rolling M / (2/7 i_eff)),
+    which is exact for an isolated normal impact (first order otherwise). Not counted: the JKR
+    hysteresis (energy released when a cohesive contact breaks at the pull-off separation) and
+    spring energy left in a history row when the contact ends (zero for Hertz, whose stiffness
+    vanishes with the overlap).
+    """
     touching = False
     fn_el = 0.0
     s_n = 0.0
@@ -204,15 +247,18 @@ def contact_law(
         for k in range(HIST_WIDTH):
             hist[row, k] = 0.0
         if f_adh > 0.0:
-            return True, -f_adh * nx, -f_adh * ny, -f_adh * nz, 0.0, 0.0, 0.0
-        return False, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
+            return True, -f_adh * nx, -f_adh * ny, -f_adh * nz, 0.0, 0.0, 0.0, 0.0
+        return False, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
     if cohesion == COH_JKR:
         hist[row, H_TOUCH] = 1.0
 
     # normal force with Tsuji/EDEM damping (beta <= 0)
     vn = vx * nx + vy * ny + vz * nz
-    fn = fn_el + 2.0 * _SQRT_5_6 * p.beta * math.sqrt(s_n * m_eff) * vn
+    fn_d = 2.0 * _SQRT_5_6 * p.beta * math.sqrt(s_n * m_eff) * vn
+    fn = fn_el + fn_d
     f_crit = abs(fn + 2.0 * f_po)
+    half_dt = 0.5 * dt
+    dis = -fn_d * (vn + half_dt * (fn - f_adh) / m_eff) * dt
 
     # tangential: Mindlin spring with history, rotated into the current tangent plane
     vtx = vx - vn * nx
@@ -220,6 +266,8 @@ def contact_law(
     vtz = vz - vn * nz
     s_t = 8.0 * p.g_star * a
     hx, hy, hz = _rotate_keep_length(hist, row, H_TANGENTIAL, nx, ny, nz)
+    h_old2 = hx * hx + hy * hy + hz * hz
+    spring2 = s_t * h_old2  # 2 x spring energies at the old length, J (the stiffness term below)
     hx += vtx * dt
     hy += vty * dt
     hz += vtz * dt
@@ -229,6 +277,7 @@ def contact_law(
     ftz = -s_t * hz - g_t * vtz
     ft_cap = p.mu * f_crit
     ft2 = ftx * ftx + fty * fty + ftz * ftz
+    k_t = half_dt / (_SOLID_SPHERE_FRACTION * m_eff)  # u_t = v_t + k_t F_t
     if ft2 > ft_cap * ft_cap:
         s = ft_cap / math.sqrt(ft2)
         ftx *= s
@@ -238,6 +287,13 @@ def contact_law(
             hx = -(ftx + g_t * vtx) / s_t
             hy = -(fty + g_t * vty) / s_t
             hz = -(ftz + g_t * vtz) / s_t
+        dis -= (
+            ftx * (vtx + k_t * ftx) + fty * (vty + k_t * fty) + ftz * (vtz + k_t * ftz)
+        ) * dt + 0.5 * s_t * (hx * hx + hy * hy + hz * hz - h_old2)
+    else:
+        dis += (
+            g_t * (vtx * (vtx + k_t * ftx) + vty * (vty + k_t * fty) + vtz * (vtz + k_t * ftz)) * dt
+        )
     hist[row, H_TANGENTIAL] = hx
     hist[row, H_TANGENTIAL + 1] = hy
     hist[row, H_TANGENTIAL + 2] = hz
@@ -252,6 +308,7 @@ def contact_law(
         wry = wy - wn * ny
         wrz = wz - wn * nz
         m_cap = p.mu_roll * r_eff * f_crit
+        k_w = half_dt / (_SOLID_SPHERE_FRACTION * i_eff)  # u_r = w_r + k_w M
         if rolling == ROLL_CONSTANT:
             wr = math.sqrt(wrx * wrx + wry * wry + wrz * wrz)
             if wr > 0.0:
@@ -259,14 +316,21 @@ def contact_law(
                 mx = -m_mag * wrx / wr
                 my = -m_mag * wry / wr
                 mz = -m_mag * wrz / wr
+                dis += m_mag * (wr - k_w * m_mag) * dt
         else:
             k_r = p.k_roll
             if k_r < 0.0:
                 k_r = 2.25 * p.mu_roll * p.mu_roll * r_eff * r_eff * s_n
+                k_scales = True
+            else:
+                k_scales = False
             c_r = p.c_roll
             if c_r < 0.0:
                 c_r = 2.0 * p.eta_roll * math.sqrt(i_eff * k_r)
             tx, ty, tz = _rotate_keep_length(hist, row, H_ROLLING, nx, ny, nz)
+            t_old2 = tx * tx + ty * ty + tz * tz
+            if k_scales:
+                spring2 += k_r * t_old2
             tx += wrx * dt
             ty += wry * dt
             tz += wrz * dt
@@ -283,9 +347,29 @@ def contact_law(
                     tx = -(mx + c_r * wrx) / k_r
                     ty = -(my + c_r * wry) / k_r
                     tz = -(mz + c_r * wrz) / k_r
+                dis -= (
+                    mx * (wrx + k_w * mx) + my * (wry + k_w * my) + mz * (wrz + k_w * mz)
+                ) * dt + 0.5 * k_r * (tx * tx + ty * ty + tz * tz - t_old2)
+            else:
+                dis += (
+                    c_r
+                    * (wrx * (wrx + k_w * mx) + wry * (wry + k_w * my) + wrz * (wrz + k_w * mz))
+                    * dt
+                )
             hist[row, H_ROLLING] = tx
             hist[row, H_ROLLING + 1] = ty
             hist[row, H_ROLLING + 2] = tz
 
+    # the springs' stiffness scales with the contact radius a; over the step the overlap changed
+    # by -vn dt, so S_prev - S = -S da / a and the springs lose (S_prev - S) |h|^2 / 2
+    if spring2 > 0.0:
+        if cohesion == COH_JKR and p.w_adh > 0.0:
+            c = math.sqrt(2.0 * math.pi * p.w_adh / (p.e_star * a))
+            ddelta_da = 2.0 * a / r_eff - 0.5 * c
+            if ddelta_da > 0.0:
+                dis += 0.5 * spring2 * vn * dt / (ddelta_da * a)
+        else:
+            dis += 0.25 * spring2 * vn * dt / delta
+
     fnet = fn - f_adh
-    return True, fnet * nx + ftx, fnet * ny + fty, fnet * nz + ftz, mx, my, mz
+    return True, fnet * nx + ftx, fnet * ny + fty, fnet * nz + ftz, mx, my, mz, dis

@@ -249,8 +249,9 @@ def mesh_walls_chunk(rolling, cohesion, prm, walls, state, wall_hist, n_slots, b
     """All mesh-wall contacts of particles lo .. hi - 1 into the buffers of chunk t.
 
     Particles go through in blocks of ``config.MESH_BLOCK`` (scratch rows t * MESH_BLOCK
-    onwards belong to chunk t). Returns (contacts, status, largest overlap ratio); status -1
-    when wall history slots overflow, -2 when the raw-contact capacity per particle overflows.
+    onwards belong to chunk t). Returns (contacts, status, largest overlap ratio, energy
+    dissipated in the contacts this step in J); status -1 when wall history slots overflow, -2
+    when the raw-contact capacity per particle overflows.
     """
     wmat = walls[4]
     origin_w = walls[3]
@@ -271,6 +272,7 @@ def mesh_walls_chunk(rolling, cohesion, prm, walls, state, wall_hist, n_slots, b
     ncont = 0
     status = 0
     max_ovl = 0.0
+    dis = 0.0
     s_lo = t * block
     for m in range(nm):
         w = ms.wall[m]
@@ -340,7 +342,7 @@ def mesh_walls_chunk(rolling, cohesion, prm, walls, state, wall_hist, n_slots, b
                         wy,
                         wz,
                     )
-                    st, fx, fy, fz, vx, vy, vz, new = wall_contact_detail(
+                    st, fx, fy, fz, vx, vy, vz, new, de = wall_contact_detail(
                         rolling, cohesion, p, w, key, i, (nx, ny, nz, delta, cx, cy, cz),
                         wmotion, state, wall_hist, n_slots, origin_w, bufs, t, dt, g_mag,
                     )  # fmt: skip
@@ -350,6 +352,7 @@ def mesh_walls_chunk(rolling, cohesion, prm, walls, state, wall_hist, n_slots, b
                     if st == 0:
                         continue
                     ncont += 1
+                    dis += de
                     if delta > max_ovl * ri:
                         max_ovl = delta / ri
                     # fields: work terms |F . v_rel| dt split into normal and tangential parts
@@ -378,7 +381,7 @@ def mesh_walls_chunk(rolling, cohesion, prm, walls, state, wall_hist, n_slots, b
                             wkey[base + s] = -1
                             for k in range(HIST_WIDTH):
                                 whist[base + s, k] = 0.0
-    return ncont, status, max_ovl
+    return ncont, status, max_ovl, dis
 
 
 @njit(cache=True)

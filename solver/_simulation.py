@@ -257,7 +257,7 @@ class Simulation(MeshWallsMixin):
         self.time = 0.0
         self.step_count = 0
         self._stale = True
-        self._run_stats = np.zeros(4)
+        self._run_stats = np.zeros(5)  # see _step.advance; [4]: dissipated energy, J
         self._bufs = None
         self._bounds = None
         self._skin = 0.0
@@ -887,6 +887,26 @@ class Simulation(MeshWallsMixin):
             0.5 * np.sum(self._mass * np.sum(self._vel**2, axis=1))
             + 0.5 * np.sum(self._inertia * np.sum(self._omg**2, axis=1))
         )
+
+    def dissipated_energy(self) -> float:
+        """Energy dissipated in the contacts since the start or :meth:`reset_dissipated_energy`, J.
+
+        Summed over every particle-particle, plane and mesh contact and step (per thread chunk,
+        reduced in chunk order: the same thread count gives the same value). Counted directly
+        from the dissipative terms of the contact law (``solver._law.contact_law_dissipation``):
+        the normal and tangential dashpots, Coulomb sliding including the truncation of the
+        tangential spring, rolling resistance (the constant torque, or the EPSD dashpot and
+        capped spring), and the energy the tangential (and default rolling) springs lose or
+        gain when their stiffness changes with the overlap. The elastic Hertz/JKR normal force
+        and the springs below their caps store energy and are not counted; neither is the JKR
+        hysteresis at pull-off. Over a run, drive work = change of kinetic + gravitational +
+        stored elastic energy + this, up to the time-integration error.
+        """
+        return float(self._run_stats[4])
+
+    def reset_dissipated_energy(self) -> None:
+        """Restart the count of :meth:`dissipated_energy` at zero."""
+        self._run_stats[4] = 0.0
 
     def _wall_index(self, wall):
         idx = wall.index if isinstance(wall, Wall) else int(wall)

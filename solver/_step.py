@@ -14,7 +14,7 @@ import math
 import numpy as np
 from numba import literally, njit, prange
 
-from ._law import contact_law, interaction_range
+from ._law import contact_law_dissipation, interaction_range
 from ._mesh_walls import advance_meshes, mesh_walls_chunk
 from ._neighbors import min_image
 from ._regions import inside_region
@@ -26,7 +26,8 @@ S_WALL_CONTACTS = 1
 S_MAX_OVERLAP = 2
 S_OVERFLOW = 3
 S_NONFINITE = 4
-N_STATS = 5
+S_DISSIPATED = 5  # J dissipated in the chunk's contacts this step
+N_STATS = 6
 
 # advance() return codes
 DONE = 0
@@ -45,6 +46,7 @@ def _pair_forces_chunk(
 ):  # fmt: skip
     ncont = 0
     max_ovl = 0.0
+    dis = 0.0
     for i in range(lo, hi):
         xi = pos[i, 0]
         yi = pos[i, 1]
@@ -98,13 +100,14 @@ def _pair_forces_chunk(
             ii = inertia[i] + mi * a_i * a_i
             ij = inertia[j] + mj * a_j * a_j
             i_eff = ii * ij / (ii + ij)
-            touching, fx, fy, fz, mx, my, mz = contact_law(
+            touching, fx, fy, fz, mx, my, mz, de = contact_law_dissipation(
                 rolling, cohesion, p, nx, ny, nz, delta, r_eff, m_eff, i_eff, min(mi, mj),
                 vx, vy, vz, omg[i, 0] - omg[j, 0], omg[i, 1] - omg[j, 1],
                 omg[i, 2] - omg[j, 2], hist, e, dt, g_mag,
             )  # fmt: skip
             if not touching:
                 continue
+            dis += de
             if delta > 0.0:
                 ncont += 1
                 ovl = delta / min(ri, rj)
@@ -132,7 +135,7 @@ def _pair_forces_chunk(
         tb[t, i, 0] += txi
         tb[t, i, 1] += tyi
         tb[t, i, 2] += tzi
-    return ncont, max_ovl
+    return ncont, max_ovl, dis
 
 
 @njit(cache=True, parallel=True)
@@ -181,17 +184,17 @@ def compute_forces(
         wtb[t, :, :] = 0.0
         lo = bounds[t]
         hi = bounds[t + 1]
-        npair, max_ovl = _pair_forces_chunk(
+        npair, max_ovl, dis = _pair_forces_chunk(
             rolling, cohesion, prm, pos, vel, omg, rad, mass, inertia, mat, start, nbr, hist,
             period, fb, tb, t, lo, hi, dt, g_mag, range_extra,
         )  # fmt: skip
-        nwall, status, wovl = walls_chunk(
+        nwall, status, wovl, wdis = walls_chunk(
             rolling, cohesion, prm, walls, state, wall_hist, n_slots, (fb, tb, wfb, wtb), t,
             lo, hi, dt, g_mag,
         )  # fmt: skip
         if wovl > max_ovl:
             max_ovl = wovl
-        nmesh, mstatus, movl = mesh_walls_chunk(
+        nmesh, mstatus, movl, mdis = mesh_walls_chunk(
             rolling, cohesion, prm, walls, state, wall_hist, n_slots, (fb, tb, wfb, wtb), t,
             lo, hi, dt, g_mag,
         )  # fmt: skip
@@ -205,6 +208,7 @@ def compute_forces(
         stats[t, S_WALL_CONTACTS] = nwall
         stats[t, S_MAX_OVERLAP] = max_ovl
         stats[t, S_OVERFLOW] = overflow
+        stats[t, S_DISSIPATED] = dis + wdis + mdis
 
 
 @njit(cache=True)
@@ -304,8 +308,9 @@ def advance(
 
     Notes
     -----
-    ``run_stats`` (4,) float receives: pair contacts, wall contacts, largest overlap ratio of the
-    last step, and the running maximum overlap ratio.
+    ``run_stats`` (5,) float receives: pair contacts, wall contacts, largest overlap ratio of the
+    last step, the running maximum overlap ratio, and adds each step's energy dissipated in the
+    contacts (J, summed over chunks in chunk order; see ``_law.contact_law_dissipation``).
     """
     rolling = literally(rolling)
     cohesion = literally(cohesion)
@@ -331,7 +336,9 @@ def advance(
         ovl = 0.0
         bad = 0.0
         full = 0.0
+        dis = 0.0
         for t in range(n_chunks):
+            dis += stats[t, S_DISSIPATED]
             npair += stats[t, S_PAIR_CONTACTS]
             nwall += stats[t, S_WALL_CONTACTS]
             ovl = max(ovl, stats[t, S_MAX_OVERLAP])
@@ -350,6 +357,7 @@ def advance(
         run_stats[1] = nwall
         run_stats[2] = ovl
         run_stats[3] = max(run_stats[3], ovl)
+        run_stats[4] += dis
         if bad > 0:
             return s + 1, NONFINITE
         if full > 1:

@@ -19,7 +19,7 @@ from __future__ import annotations
 
 from numba import njit
 
-from ._law import HIST_WIDTH, contact_law, interaction_range
+from ._law import HIST_WIDTH, contact_law_dissipation, interaction_range
 
 PLANE = 0
 MESH = 1  # triangle meshes: solver._mesh_walls
@@ -60,6 +60,8 @@ def wall_contact_detail(
         Velocity of the particle's contact point relative to the wall, m/s.
     new : bool
         The contact began this step (fresh history slot).
+    dissipated : float
+        Energy dissipated in the contact this step, J (``_law.contact_law_dissipation``).
     """
     nx, ny, nz, delta, cx, cy, cz = geo
     wvx, wvy, wvz, wwx, wwy, wwz = wmotion
@@ -73,12 +75,12 @@ def wall_contact_detail(
             wkey[row] = -1
             for k in range(HIST_WIDTH):
                 whist[row, k] = 0.0
-        return 0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, False
+        return 0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, False, 0.0
     row, free = find_slot(wkey, i, n_slots, key)
     new = False
     if row < 0:
         if free < 0:
-            return -1, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, False
+            return -1, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, False, 0.0
         row = free
         new = True
     a_i = ri - 0.5 * delta
@@ -88,14 +90,14 @@ def wall_contact_detail(
     vz = vel[i, 2] - a_i * (omg[i, 0] * ny - omg[i, 1] * nx) - wvz
     mi = mass[i]
     i_eff = inertia[i] + mi * a_i * a_i
-    touching, fx, fy, fz, mx, my, mz = contact_law(
+    touching, fx, fy, fz, mx, my, mz, dis = contact_law_dissipation(
         rolling, cohesion, p, nx, ny, nz, delta, ri, mi, i_eff, mi, vx, vy, vz,
         omg[i, 0] - wwx, omg[i, 1] - wwy, omg[i, 2] - wwz, whist, row, dt, g_mag,
     )  # fmt: skip
     if not touching:
         if not new:
             wkey[row] = -1
-        return 0, 0.0, 0.0, 0.0, vx, vy, vz, False
+        return 0, 0.0, 0.0, 0.0, vx, vy, vz, False, 0.0
     wkey[row] = key
     # torque on the particle: lever -a_i n
     tx = -a_i * (ny * fz - nz * fy) + mx
@@ -117,7 +119,7 @@ def wall_contact_detail(
     wtb[t, w, 0] -= ry * fz - rz * fy + mx
     wtb[t, w, 1] -= rz * fx - rx * fz + my
     wtb[t, w, 2] -= rx * fy - ry * fx + mz
-    return 1, fx, fy, fz, vx, vy, vz, new
+    return 1, fx, fy, fz, vx, vy, vz, new, dis
 
 
 @njit(cache=True, inline="always")
@@ -135,12 +137,14 @@ def wall_contact(
     -------
     status : int
         0 no contact, 1 contact, -1 history slots full (the caller stops with advice).
+    dissipated : float
+        Energy dissipated in the contact this step, J.
     """
-    status, _, _, _, _, _, _, _ = wall_contact_detail(
+    status, _, _, _, _, _, _, _, dis = wall_contact_detail(
         rolling, cohesion, p, w, key, i, geo, wmotion, state, wall_hist, n_slots, origin, bufs,
         t, dt, g_mag,
     )  # fmt: skip
-    return status
+    return status, dis
 
 
 @njit(cache=True, inline="always")
@@ -183,7 +187,8 @@ def walls_chunk(
 ):  # fmt: skip
     """All wall contacts of particles lo .. hi - 1 into the buffers of chunk t.
 
-    Returns (contacts, status, largest overlap ratio delta / r_i); status -1 on slot overflow.
+    Returns (contacts, status, largest overlap ratio delta / r_i, energy dissipated in the
+    contacts this step in J); status -1 on slot overflow.
     The loop over particles lives here (not in the caller) so that the arrays cross one call
     boundary per chunk, not one per particle.
     """
@@ -192,6 +197,7 @@ def walls_chunk(
     ncont = 0
     max_ovl = 0.0
     status = 0
+    dis = 0.0
     for i in range(lo, hi):
         for w in range(kind.shape[0]):
             if kind[w] == PLANE:
@@ -205,7 +211,7 @@ def walls_chunk(
                 if delta <= -rad[i]:
                     continue
                 wmotion = wall_velocity_at(walls, w, cx, cy, cz)
-                st = wall_contact(
+                st, de = wall_contact(
                     rolling, cohesion, prm[mat[i], wmat[w]], w, w * KEY_STRIDE, i,
                     (nx, ny, nz, delta, cx, cy, cz), wmotion, state, wall_hist, n_slots,
                     origin, bufs, t, dt, g_mag,
@@ -214,8 +220,9 @@ def walls_chunk(
                     status = -1
                     continue
                 ncont += st
+                dis += de
                 if st > 0 and delta > max_ovl * rad[i]:
                     max_ovl = delta / rad[i]
             # kind == MESH walls are handled per chunk by solver._mesh_walls.mesh_walls_chunk
             # (contacts per (wall, feature) key through the same wall_contact as planes).
-    return ncont, status, max_ovl
+    return ncont, status, max_ovl, dis
