@@ -212,10 +212,12 @@ def contact_law_dissipation(
       the overlap at fixed spring length: (S_prev - S) |h|^2 / 2 (likewise for a default
       rolling stiffness, which scales with S_n).
 
-    u is the relative velocity at the full step, estimated as the half-step velocity given
-    here plus half a step of the acceleration this contact's own force gives the pair
-    (normal: F_n / m*; for solid spheres tangential F_t / (2/7 m*) and rolling M / (2/7 i_eff)),
-    which is exact for an isolated normal impact (first order otherwise). Not counted: the JKR
+    u is the relative velocity at the full step. For the normal dashpot and the constant
+    rolling torque it is the half-step velocity given here plus half a step of the acceleration
+    the contact's own force gives the pair (F_n / m*; for solid spheres M / (2/7 i_eff)), exact
+    for an isolated impact and for the torque's own stop-within-a-step limit; the tangential
+    and EPSD terms use the half-step velocity (their loads are mostly balanced by other
+    contacts, where an own-force correction would be wrong). Not counted: the JKR
     hysteresis (energy released when a cohesive contact breaks at the pull-off separation) and
     spring energy left in a history row when the contact ends (zero for Hertz, whose stiffness
     vanishes with the overlap).
@@ -277,7 +279,6 @@ def contact_law_dissipation(
     ftz = -s_t * hz - g_t * vtz
     ft_cap = p.mu * f_crit
     ft2 = ftx * ftx + fty * fty + ftz * ftz
-    k_t = half_dt / (_SOLID_SPHERE_FRACTION * m_eff)  # u_t = v_t + k_t F_t
     if ft2 > ft_cap * ft_cap:
         s = ft_cap / math.sqrt(ft2)
         ftx *= s
@@ -287,13 +288,11 @@ def contact_law_dissipation(
             hx = -(ftx + g_t * vtx) / s_t
             hy = -(fty + g_t * vty) / s_t
             hz = -(ftz + g_t * vtz) / s_t
-        dis -= (
-            ftx * (vtx + k_t * ftx) + fty * (vty + k_t * fty) + ftz * (vtz + k_t * ftz)
-        ) * dt + 0.5 * s_t * (hx * hx + hy * hy + hz * hz - h_old2)
-    else:
-        dis += (
-            g_t * (vtx * (vtx + k_t * ftx) + vty * (vty + k_t * fty) + vtz * (vtz + k_t * ftz)) * dt
+        dis -= (ftx * vtx + fty * vty + ftz * vtz) * dt + 0.5 * s_t * (
+            hx * hx + hy * hy + hz * hz - h_old2
         )
+    else:
+        dis += g_t * (vtx * vtx + vty * vty + vtz * vtz) * dt
     hist[row, H_TANGENTIAL] = hx
     hist[row, H_TANGENTIAL + 1] = hy
     hist[row, H_TANGENTIAL + 2] = hz
@@ -308,7 +307,6 @@ def contact_law_dissipation(
         wry = wy - wn * ny
         wrz = wz - wn * nz
         m_cap = p.mu_roll * r_eff * f_crit
-        k_w = half_dt / (_SOLID_SPHERE_FRACTION * i_eff)  # u_r = w_r + k_w M
         if rolling == ROLL_CONSTANT:
             wr = math.sqrt(wrx * wrx + wry * wry + wrz * wrz)
             if wr > 0.0:
@@ -316,6 +314,8 @@ def contact_law_dissipation(
                 mx = -m_mag * wrx / wr
                 my = -m_mag * wry / wr
                 mz = -m_mag * wrz / wr
+                # u_r = w_r - k_w m_mag: the couple's own change of w_r over half a step
+                k_w = half_dt / (_SOLID_SPHERE_FRACTION * i_eff)
                 dis += m_mag * (wr - k_w * m_mag) * dt
         else:
             k_r = p.k_roll
@@ -347,15 +347,11 @@ def contact_law_dissipation(
                     tx = -(mx + c_r * wrx) / k_r
                     ty = -(my + c_r * wry) / k_r
                     tz = -(mz + c_r * wrz) / k_r
-                dis -= (
-                    mx * (wrx + k_w * mx) + my * (wry + k_w * my) + mz * (wrz + k_w * mz)
-                ) * dt + 0.5 * k_r * (tx * tx + ty * ty + tz * tz - t_old2)
-            else:
-                dis += (
-                    c_r
-                    * (wrx * (wrx + k_w * mx) + wry * (wry + k_w * my) + wrz * (wrz + k_w * mz))
-                    * dt
+                dis -= (mx * wrx + my * wry + mz * wrz) * dt + 0.5 * k_r * (
+                    tx * tx + ty * ty + tz * tz - t_old2
                 )
+            else:
+                dis += c_r * (wrx * wrx + wry * wry + wrz * wrz) * dt
             hist[row, H_ROLLING] = tx
             hist[row, H_ROLLING + 1] = ty
             hist[row, H_ROLLING + 2] = tz

@@ -7,6 +7,7 @@ from __future__ import annotations
 import math
 
 import meshio
+import numba
 import numpy as np
 import pytest
 import trimesh
@@ -521,7 +522,15 @@ def test_rotating_drum_torque_and_bed_angle_match_liggghts():
             torque.append(s.wall_torque(wall)[0])
             com.append(s.positions.mean(axis=0))
 
-    report = sim.run(3.5, callback=grab, every=100)
+    # One thread: at 1,435 particles the three parallel regions per step cost more than they
+    # share (2 threads ran 6-16x slower than 1 on the loaded 2-core machine, 2026-12-12); the
+    # thread count changes only the summation order, not the physics.
+    threads = numba.get_num_threads()
+    numba.set_num_threads(1)
+    try:
+        report = sim.run(3.5, callback=grab, every=100)
+    finally:
+        numba.set_num_threads(threads)
     t = float(np.mean(torque))
     y, z = np.mean(com, axis=0)[1:]
     angle = math.degrees(math.atan2(y, -z))
