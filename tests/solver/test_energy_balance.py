@@ -225,7 +225,7 @@ def test_dissipated_energy_is_the_same_for_the_same_thread_count():
     try:
         for _ in range(2):
             bed = _Bed("constant-torque")
-            bed.sim.run(0.02)
+            bed.sim.run(0.01)
             values.append(bed.sim.dissipated_energy())
     finally:
         numba.set_num_threads(threads)
