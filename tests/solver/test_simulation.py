@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
+import numba
 import numpy as np
 import pytest
 from scipy.integrate import quad
@@ -443,6 +444,9 @@ def test_bad_inputs_raise_clear_errors():
         Simulation(mats, {("m", "glass"): Interaction(0.5, 0.3)})
     with pytest.raises(ValueError, match=r"periodic\['x'\] must be \(lo, hi\) with hi > lo"):
         Simulation(mats, inter, periodic={"x": (1.0, 0.0)})
+    for bad in (0.0, -0.1, float("nan"), "wide"):
+        with pytest.raises(ValueError, match=r"skin_fraction must be a finite number > 0"):
+            Simulation(mats, inter, skin_fraction=bad)
 
 
 def test_overlap_limit_stops_the_run_with_advice():
@@ -470,9 +474,11 @@ def heap_angle(rolling_friction: float, n_batches: int = 24, seed: int = 0) -> f
     }
     floor = Material("floor", density=2500.0, youngs_modulus=5e6, poisson_ratio=0.3)
     ly = 0.0105
+    # a wide skin: the grains fall at up to 1.5 m/s, and the default 10 % skin rebuilt the list
+    # every few steps (4-batch pour: 3,521 rebuilds at 0.1, 861 at 0.5; 4x less CPU)
     sim = Simulation(
         [mat, floor], inter, gravity=(0, 0, -9.81), periodic={"y": (0.0, ly)},
-        rolling_model="constant-torque",
+        rolling_model="constant-torque", skin_fraction=0.5,
     )  # fmt: skip
     sim.add_plane((0, 0, 0), (0, 0, 1), "floor")
     sim.add_outlet(Box((-1, -1, -1), (-0.09, 1, 1)))
@@ -504,8 +510,15 @@ def heap_angle(rolling_friction: float, n_batches: int = 24, seed: int = 0) -> f
 
 @pytest.mark.slow
 def test_angle_of_repose_rises_with_rolling_friction():
-    low = heap_angle(0.02)
-    high = heap_angle(0.3)
+    # one thread: for ~1,000 grains two threads only add the wait for the second thread at
+    # every parallel region (milliseconds each on a loaded machine)
+    old = numba.get_num_threads()
+    numba.set_num_threads(1)
+    try:
+        low = heap_angle(0.02)
+        high = heap_angle(0.3)
+    finally:
+        numba.set_num_threads(old)
     print(f"angle of repose: mu_r 0.02 -> {low:.1f} deg, mu_r 0.3 -> {high:.1f} deg")
     assert high > low + 5.0
     assert 10.0 < low < 45.0
