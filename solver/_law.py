@@ -260,7 +260,10 @@ def contact_law_dissipation(
     fn = fn_el + fn_d
     f_crit = abs(fn + 2.0 * f_po)
     half_dt = 0.5 * dt
-    dis = -fn_d * (vn + half_dt * (fn - f_adh) / m_eff) * dt
+    track = p.track_dissipation != 0.0
+    dis = 0.0
+    if track:
+        dis = -fn_d * (vn + half_dt * (fn - f_adh) / m_eff) * dt
 
     # tangential: Mindlin spring with history, rotated into the current tangent plane
     vtx = vx - vn * nx
@@ -288,10 +291,11 @@ def contact_law_dissipation(
             hx = -(ftx + g_t * vtx) / s_t
             hy = -(fty + g_t * vty) / s_t
             hz = -(ftz + g_t * vtz) / s_t
-        dis -= (ftx * vtx + fty * vty + ftz * vtz) * dt + 0.5 * s_t * (
-            hx * hx + hy * hy + hz * hz - h_old2
-        )
-    else:
+        if track:
+            dis -= (ftx * vtx + fty * vty + ftz * vtz) * dt + 0.5 * s_t * (
+                hx * hx + hy * hy + hz * hz - h_old2
+            )
+    elif track:
         dis += g_t * (vtx * vtx + vty * vty + vtz * vtz) * dt
     hist[row, H_TANGENTIAL] = hx
     hist[row, H_TANGENTIAL + 1] = hy
@@ -314,9 +318,10 @@ def contact_law_dissipation(
                 mx = -m_mag * wrx / wr
                 my = -m_mag * wry / wr
                 mz = -m_mag * wrz / wr
-                # u_r = w_r - k_w m_mag: the couple's own change of w_r over half a step
-                k_w = half_dt / (_SOLID_SPHERE_FRACTION * i_eff)
-                dis += m_mag * (wr - k_w * m_mag) * dt
+                if track:
+                    # u_r = w_r - k_w m_mag: the couple's own change of w_r over half a step
+                    k_w = half_dt / (_SOLID_SPHERE_FRACTION * i_eff)
+                    dis += m_mag * (wr - k_w * m_mag) * dt
         else:
             k_r = p.k_roll
             if k_r < 0.0:
@@ -347,10 +352,11 @@ def contact_law_dissipation(
                     tx = -(mx + c_r * wrx) / k_r
                     ty = -(my + c_r * wry) / k_r
                     tz = -(mz + c_r * wrz) / k_r
-                dis -= (mx * wrx + my * wry + mz * wrz) * dt + 0.5 * k_r * (
-                    tx * tx + ty * ty + tz * tz - t_old2
-                )
-            else:
+                if track:
+                    dis -= (mx * wrx + my * wry + mz * wrz) * dt + 0.5 * k_r * (
+                        tx * tx + ty * ty + tz * tz - t_old2
+                    )
+            elif track:
                 dis += c_r * (wrx * wrx + wry * wry + wrz * wrz) * dt
             hist[row, H_ROLLING] = tx
             hist[row, H_ROLLING + 1] = ty
@@ -358,7 +364,7 @@ def contact_law_dissipation(
 
     # the springs' stiffness scales with the contact radius a; over the step the overlap changed
     # by -vn dt, so S_prev - S = -S da / a and the springs lose (S_prev - S) |h|^2 / 2
-    if spring2 > 0.0:
+    if track and spring2 > 0.0:
         if cohesion == COH_JKR and p.w_adh > 0.0:
             c = math.sqrt(2.0 * math.pi * p.w_adh / (p.e_star * a))
             ddelta_da = 2.0 * a / r_eff - 0.5 * c

@@ -26,6 +26,7 @@ PAIR_DTYPE = np.dtype(
         ("w_adh", np.float64),  # JKR work of adhesion, J/m2
         ("f_adh", np.float64),  # constant adhesion: fraction of g * min(m_i, m_j)
         ("d_adh", np.float64),  # constant adhesion: range of the adhesion (gap), m
+        ("track_dissipation", np.float64),  # 1: the law also counts the energy dissipated
     ]
 )
 

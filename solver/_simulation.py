@@ -146,12 +146,16 @@ class Simulation(MeshWallsMixin):
         ``config.OVERLAP_STOP_RATIO``). Scenarios with kinematic walls that can wedge
         coarse-grained particles transiently (screw conveyors) raise it and report the largest
         overlap instead.
+    track_dissipation : bool
+        Count the energy dissipated in the contacts (:meth:`dissipated_energy`). Off by
+        default: the accounting adds about a tenth to the contact time.
 
     Raises
     ------
     ValueError
         Unknown or duplicate materials, bad interaction keys, parameters the chosen models
-        would ignore, bad gravity, dt, periodic bounds, skin_fraction or overlap_stop.
+        would ignore, bad gravity, dt, periodic bounds, skin_fraction, overlap_stop or
+        track_dissipation.
     """
 
     def __init__(
@@ -165,6 +169,7 @@ class Simulation(MeshWallsMixin):
         cohesion_model=None,
         skin_fraction=None,
         overlap_stop=None,
+        track_dissipation=False,
     ):
         if overlap_stop is None:
             overlap_stop = config.OVERLAP_STOP_RATIO
@@ -173,6 +178,9 @@ class Simulation(MeshWallsMixin):
                 f"overlap_stop must be in (0, 1) (of the radius), got {overlap_stop!r}"
             )
         self.overlap_stop = float(overlap_stop)
+        if not isinstance(track_dissipation, bool):
+            raise ValueError(f"track_dissipation must be True or False, got {track_dissipation!r}")
+        self.track_dissipation = track_dissipation
         mats = list(materials)
         if not mats:
             raise ValueError("materials must contain at least one Material, got none")
@@ -312,6 +320,7 @@ class Simulation(MeshWallsMixin):
         inter = resolve_interaction(self._interactions, na, nb)
         check_interaction_for_models((na, nb), inter, self.rolling_model, self.cohesion_model)
         rec = pair_record(self._materials[na], self._materials[nb], inter)
+        rec["track_dissipation"] = 1.0 if self.track_dissipation else 0.0
         self._prm[a, b] = rec
         self._prm[b, a] = rec
         self._resolved[a, b] = self._resolved[b, a] = True
@@ -949,7 +958,15 @@ class Simulation(MeshWallsMixin):
         and the springs below their caps store energy and are not counted; neither is the JKR
         hysteresis at pull-off. Over a run, drive work = change of kinetic + gravitational +
         stored elastic energy + this, up to the time-integration error.
+
+        Counted only by a simulation built with ``track_dissipation=True`` (the accounting
+        costs about a tenth of the contact time, see benchmarks/README.md).
         """
+        if not self.track_dissipation:
+            raise RuntimeError(
+                "dissipated_energy needs Simulation(track_dissipation=True); this simulation "
+                "was built with track_dissipation=False"
+            )
         return float(self._run_stats[4])
 
     def reset_dissipated_energy(self) -> None:

@@ -53,6 +53,7 @@ def test_normal_impact_on_a_plane_dissipates_one_minus_e_squared_of_the_kinetic_
         },
         gravity=(0.0, 0.0, 0.0),
         dt=0.05 * _rayleigh_time(SOFT, R),
+        track_dissipation=True,
     )
     sim.add_particles([[0.0, 0.0, 1.0005 * R]], R, "soft", velocities=[[0.0, 0.0, -0.5]])
     sim.add_plane((0.0, 0.0, 0.0), (0.0, 0.0, 1.0), "steel")
@@ -84,6 +85,7 @@ def test_spheres_sliding_at_constant_speed_dissipate_mu_m_g_v():
             ("soft", "fence"): Interaction(restitution=0.5, friction=0.0),
         },
         gravity=(0.0, 0.0, -G),
+        track_dissipation=True,
     )
     xs = np.array([0.03, 0.034, 0.038, 0.042])
     sim.add_particles(np.column_stack([xs, np.zeros(4), np.full(4, R)]), R, "soft")
@@ -120,6 +122,7 @@ class _Bed:
             {("soft", "soft"): inter_ss, ("soft", "steel"): inter_sw},
             gravity=(0.0, 0.0, -G),
             rolling_model=rolling_model,
+            track_dissipation=True,
         )
         self.rolling = {"ss": 0.05, "sw": 0.02}
         box = 0.012
@@ -232,3 +235,13 @@ def test_dissipated_energy_is_the_same_for_the_same_thread_count():
     assert values[0] > 0.0
     assert values[0] == values[1]
     assert math.isfinite(values[0])
+
+
+def test_dissipated_energy_needs_tracking():
+    """A simulation built without track_dissipation refuses to report a count it never made,
+    and a non-boolean option is refused naming the field."""
+    sim = Simulation([SOFT], {("soft", "soft"): Interaction(restitution=0.5, friction=0.3)})
+    with pytest.raises(RuntimeError, match="track_dissipation=True"):
+        sim.dissipated_energy()
+    with pytest.raises(ValueError, match="track_dissipation must be True or False, got 1"):
+        Simulation([SOFT], {("soft", "soft"): Interaction(restitution=0.5)}, track_dissipation=1)
