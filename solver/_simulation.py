@@ -779,8 +779,12 @@ class Simulation(MeshWallsMixin):
         warned = False
         done = 0
         resume = False
+        free_run = max(1, config.PARTICLE_STEPS_PER_CALL // n)
         while done < nsteps:
-            chunk = min(nsteps - done, every - (self.step_count % every))
+            if callback is None:
+                chunk = min(nsteps - done, free_run)
+            else:
+                chunk = min(nsteps - done, every - (self.step_count % every))
             steps, code = self._advance(chunk, resume, dt)
             resume = False
             done += steps

@@ -21,6 +21,11 @@ DT_RAYLEIGH_FRACTION_MAX = 0.4
 #: times at 10 % and 861 times at 50 % over the same 4-batch pour (4x less CPU).
 SKIN_RADIUS_FRACTION = 0.1
 
+#: Particle-steps one compiled call may advance before it returns to Python when no callback
+#: asks for it sooner (about 0.5 s on one core): the loop stays inside the kernel between
+#: rebuilds, and Ctrl-C (checked between calls) still takes effect within about a second.
+PARTICLE_STEPS_PER_CALL = 2_000_000
+
 #: Neighbour-list rebuilds of fewer particles than this run on one thread. A threaded call from
 #: Python cost 30-50 us at 1 thread and 1.5-2.6 ms at 2 threads on the shared 2-core box under
 #: load 11 (2026-12-12), more than building the list of a small system serially.
