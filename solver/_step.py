@@ -298,32 +298,41 @@ def spill_layout(start, nbr, bounds):
     return spill_base, in_start, in_row
 
 
+@njit(cache=True, inline="always")
+def _total_load(bufs, mass, gravity, t, i):
+    """Force (N) and torque (N m) on particle i of chunk t: its own chunk row, then its incoming
+    spill rows in increasing order, plus gravity."""
+    fb, tb = bufs[0], bufs[1]
+    spill, in_start, in_row = bufs[5], bufs[7], bufs[8]
+    fx = fb[t, i, 0] + mass[i] * gravity[0]
+    fy = fb[t, i, 1] + mass[i] * gravity[1]
+    fz = fb[t, i, 2] + mass[i] * gravity[2]
+    mx = tb[t, i, 0]
+    my = tb[t, i, 1]
+    mz = tb[t, i, 2]
+    for k in range(in_start[i], in_start[i + 1]):
+        r = in_row[k]
+        fx += spill[r, 0]
+        fy += spill[r, 1]
+        fz += spill[r, 2]
+        mx += spill[r, 3]
+        my += spill[r, 4]
+        mz += spill[r, 5]
+    return fx, fy, fz, mx, my, mz
+
+
 @njit(cache=True, parallel=True)
 def reduce_and_kick(state, inv_mass, inv_inertia, frc, trq, bufs, bounds, gravity, half_dt):
-    """Total force and torque of each particle (its chunk's row, then its incoming spill rows,
-    plus gravity) and, when ``half_dt`` != 0, a half kick of the velocities."""
+    """Total force and torque of each particle (:func:`_total_load`) and, when ``half_dt``
+    != 0, a half kick of the velocities."""
     pos, vel, omg, rad, mass, inertia, mat = state
-    fb, tb, stats = bufs[0], bufs[1], bufs[4]
-    spill, in_start, in_row = bufs[5], bufs[7], bufs[8]
+    stats = bufs[4]
     kick = half_dt != 0.0
     n_chunks = bounds.shape[0] - 1
     for t in prange(n_chunks):
         bad = 0
         for i in range(bounds[t], bounds[t + 1]):
-            fx = fb[t, i, 0] + mass[i] * gravity[0]
-            fy = fb[t, i, 1] + mass[i] * gravity[1]
-            fz = fb[t, i, 2] + mass[i] * gravity[2]
-            mx = tb[t, i, 0]
-            my = tb[t, i, 1]
-            mz = tb[t, i, 2]
-            for k in range(in_start[i], in_start[i + 1]):
-                r = in_row[k]
-                fx += spill[r, 0]
-                fy += spill[r, 1]
-                fz += spill[r, 2]
-                mx += spill[r, 3]
-                my += spill[r, 4]
-                mz += spill[r, 5]
+            fx, fy, fz, mx, my, mz = _total_load(bufs, mass, gravity, t, i)
             frc[i, 0] = fx
             frc[i, 1] = fy
             frc[i, 2] = fz
@@ -380,14 +389,13 @@ def finish_and_drift(state, inv_mass, inv_inertia, frc, trq, xref, bufs, bounds,
                      drift, out_kind, out_data, chunk_disp2, chunk_outlet):  # fmt: skip
     """End of a step and, when ``drift``, the first half of the next one, in one pass.
 
-    Per particle: total force and torque (its chunk's row, its incoming spill rows, gravity),
-    the closing half kick; then, when ``drift``, the opening half kick of the next step with the
-    same forces and the full drift, with the largest squared displacement since the last rebuild
-    and whether a particle entered an outlet per chunk (as :func:`kick_drift`).
+    Per particle: total force and torque (:func:`_total_load`), the closing half kick; then,
+    when ``drift``, the opening half kick of the next step with the same forces and the full
+    drift, with the largest squared displacement since the last rebuild and whether a particle
+    entered an outlet per chunk (as :func:`kick_drift`).
     """
     pos, vel, omg, rad, mass, inertia, mat = state
-    fb, tb, stats = bufs[0], bufs[1], bufs[4]
-    spill, in_start, in_row = bufs[5], bufs[7], bufs[8]
+    stats = bufs[4]
     half_dt = 0.5 * dt
     n_chunks = bounds.shape[0] - 1
     for t in prange(n_chunks):
@@ -395,20 +403,7 @@ def finish_and_drift(state, inv_mass, inv_inertia, frc, trq, xref, bufs, bounds,
         best = 0.0
         hit = 0
         for i in range(bounds[t], bounds[t + 1]):
-            fx = fb[t, i, 0] + mass[i] * gravity[0]
-            fy = fb[t, i, 1] + mass[i] * gravity[1]
-            fz = fb[t, i, 2] + mass[i] * gravity[2]
-            mx = tb[t, i, 0]
-            my = tb[t, i, 1]
-            mz = tb[t, i, 2]
-            for k in range(in_start[i], in_start[i + 1]):
-                r = in_row[k]
-                fx += spill[r, 0]
-                fy += spill[r, 1]
-                fz += spill[r, 2]
-                mx += spill[r, 3]
-                my += spill[r, 4]
-                mz += spill[r, 5]
+            fx, fy, fz, mx, my, mz = _total_load(bufs, mass, gravity, t, i)
             frc[i, 0] = fx
             frc[i, 1] = fy
             frc[i, 2] = fz

@@ -244,4 +244,8 @@ def test_dissipated_energy_needs_tracking():
     with pytest.raises(RuntimeError, match="track_dissipation=True"):
         sim.dissipated_energy()
     with pytest.raises(ValueError, match="track_dissipation must be True or False, got 1"):
-        Simulation([SOFT], {("soft", "soft"): Interaction(restitution=0.5)}, track_dissipation=1)
+        Simulation(
+            [SOFT],
+            {("soft", "soft"): Interaction(restitution=0.5, friction=0.3)},
+            track_dissipation=1,
+        )
