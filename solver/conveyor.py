@@ -596,6 +596,10 @@ class _ConveyorRun:
         self.steps += report.steps
         return report
 
+    def _fill_of(self, mass: float) -> float:
+        """Fill fraction of the simulated free volume that ``mass`` (kg) makes at bulk density."""
+        return mass / (self.free_volume * self.bulk_density)
+
     def _fill(self):
         target = self.fill * self.free_volume * self.bulk_density
         self.fill_target_mass = target
@@ -609,7 +613,7 @@ class _ConveyorRun:
             if placed == 0.0 or self.inserted_mass >= target - self.mean_mass:
                 break
             self._run(settle)  # whole sample intervals: samples stay on revolution boundaries
-        reached = self.inserted_mass / (self.free_volume * self.bulk_density)
+        reached = self._fill_of(self.inserted_mass)
         if reached < FILL_SHORTFALL_WARNING * self.fill:
             warnings.warn(
                 f"fill reached {reached:.3g} of the free volume at bulk density, not the "
@@ -800,9 +804,9 @@ class _ConveyorRun:
         if not m["mass_flow"] > 0.0:
             specific, specific_err = float("nan"), float("nan")
         if self.mode == "full":
-            fill_fraction = m["holdup_mass"] / (self.free_volume * self.bulk_density)
+            fill_fraction = self._fill_of(m["holdup_mass"])
         else:
-            fill_fraction = self.inserted_mass / (self.free_volume * self.bulk_density)
+            fill_fraction = self._fill_of(self.inserted_mass)
         frame = pd.DataFrame(self.samples)
         frame["t"] = frame["t"] - self.t_measure
         dtime = np.diff(frame["t"].to_numpy(), prepend=np.nan)
