@@ -12,8 +12,8 @@ import math
 import numba
 import numpy as np
 import pytest
-import trimesh
 from scipy.spatial import cKDTree
+from turning_plate import turning_plate
 
 from solver import Interaction, Material, Simulation
 from solver._triangles import MeshTopology, sphere_contacts
@@ -77,24 +77,7 @@ def test_spheres_sliding_at_constant_speed_dissipate_mu_m_g_v():
     v = omega x (rolling friction above mu keeps them from spinning up): the dissipation
     rate is sum mu m g v."""
     mu, omega = 0.4, 1.5
-    sim = Simulation(
-        [SOFT, STEEL, Material("fence", 7800.0, 2e11, 0.3)],
-        {
-            ("soft", "soft"): Interaction(restitution=0.5, friction=0.0),
-            ("soft", "steel"): Interaction(restitution=0.5, friction=mu, rolling_friction=2.0),
-            ("soft", "fence"): Interaction(restitution=0.5, friction=0.0),
-        },
-        gravity=(0.0, 0.0, -G),
-        track_dissipation=True,
-    )
-    xs = np.array([0.03, 0.034, 0.038, 0.042])
-    sim.add_particles(np.column_stack([xs, np.zeros(4), np.full(4, R)]), R, "soft")
-    ring = trimesh.creation.annulus(r_min=0.02, r_max=0.05, height=1e-3, sections=64)
-    keep = (ring.vertices[:, 2] > 0)[ring.faces].all(axis=1)
-    v = ring.vertices.copy()
-    v[:, 2] = 0.0
-    sim.add_mesh((v, ring.faces[keep]), "steel", axis=(0, 0, 1), angular_velocity=omega)
-    sim.add_plane((0.0, R, 0.0), (0.0, -1.0, 0.0), "fence")
+    sim, _ = turning_plate(mu, omega, gravity=G, track_dissipation=True)
     sim.run(0.02)  # settle against the fence
     sim.reset_dissipated_energy()
     t0 = sim.time

@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 import trimesh
 from scipy.spatial import Delaunay
+from turning_plate import SPHERE_X, turning_plate
 
 from solver import Interaction, Material, Simulation
 from solver._triangles import MeshTopology, sphere_contacts
@@ -230,31 +231,13 @@ def test_rotating_cylinder_drags_along_omega_cross_r_and_torque_is_r_cross_f():
 def test_shear_intensity_of_a_block_held_on_a_turning_plate_is_mu_n_v_over_a():
     """Particles held by a frictionless fence on a plate turning about z slide at v = omega x."""
     mu, omega = 0.4, 1.5
-    sim = Simulation(
-        [SOFT, STEEL, Material("fence", 7800.0, 2e11, 0.3)],
-        {
-            ("soft", "soft"): Interaction(restitution=0.5, friction=0.0),
-            # rolling friction above mu: the held spheres cannot spin up, they slide
-            ("soft", "steel"): Interaction(restitution=0.5, friction=mu, rolling_friction=2.0),
-            ("soft", "fence"): Interaction(restitution=0.5, friction=0.0),
-        },
-        gravity=(0.0, 0.0, -9.81),
-    )
-    xs = np.array([0.03, 0.034, 0.038, 0.042])
-    sim.add_particles(np.column_stack([xs, np.zeros(4), np.full(4, R)]), R, "soft")
-    ring = trimesh.creation.annulus(r_min=0.02, r_max=0.05, height=1e-3, sections=64)
-    top = ring.vertices[:, 2] > 0
-    keep = top[ring.faces].all(axis=1)
-    v = ring.vertices.copy()
-    v[:, 2] = 0.0
-    plate = sim.add_mesh((v, ring.faces[keep]), "steel", axis=(0, 0, 1), angular_velocity=omega)
-    sim.add_plane((0.0, R, 0.0), (0.0, -1.0, 0.0), "fence")
+    sim, plate = turning_plate(mu, omega)
     sim.run(0.02)  # settle against the fence
     sim.reset_wall_fields(plate)
     sim.run(0.05)
     fields = sim.wall_fields(plate)
     mass = sim.masses[0]
-    expected_power = mu * mass * 9.81 * omega * xs.sum()
+    expected_power = mu * mass * 9.81 * omega * SPHERE_X.sum()
     touched = fields[fields.shear_work > 0]
     area = touched.area.sum()
     measured = (touched.shear_intensity * touched.area).sum()
