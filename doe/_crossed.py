@@ -14,7 +14,7 @@ from collections.abc import Mapping, Sequence
 
 import numpy as np
 
-from ._design import Design, run_order_for
+from ._design import Design, generated_design
 from ._factor import Factor, as_factors
 
 
@@ -64,7 +64,7 @@ def level_grid(
         values = levels[f.name]
         if isinstance(values, str) or not isinstance(values, Sequence) or not values:
             raise ValueError(f"levels of {f.name} must be a non-empty list, got {values!r}")
-        checked = [_in_range(f, v) for v in values]
+        checked = [f.natural_level(v, f"levels of {f.name}") for v in values]
         for a, b in itertools.combinations(checked, 2):
             if math.isclose(a, b, rel_tol=1e-12, abs_tol=1e-12):
                 raise ValueError(f"levels of {f.name} must not repeat a value, got {list(values)}")
@@ -72,19 +72,14 @@ def level_grid(
     combos = list(itertools.product(*reversed(grids)))  # last factor slowest
     natural = np.array([combo[::-1] for combo in combos], dtype=float)
     coded = np.column_stack([f.code(natural[:, j]) for j, f in enumerate(factors)])
-    block = np.ones(len(natural), dtype=int)
-    return Design(
+    return generated_design(
         factors,
         coded,
-        point_type=["factorial"] * len(natural),
-        block=block,
-        run_order=run_order_for(block, randomize, seed),
+        ["factorial"] * len(natural),
         kind="level_grid",
-        metadata={
-            "levels": {f.name: list(g) for f, g in zip(factors, grids, strict=True)},
-            "randomize": bool(randomize),
-            "seed": seed if isinstance(seed, int) else None,
-        },
+        metadata={"levels": {f.name: list(g) for f, g in zip(factors, grids, strict=True)}},
+        randomize=randomize,
+        seed=seed,
         natural=natural,
     )
 
@@ -162,16 +157,3 @@ def _run_order(design: Design) -> np.ndarray:
     order = np.empty(design.n_runs, dtype=int)
     order[frame["std_order"].to_numpy() - 1] = frame["run_order"].to_numpy()
     return order
-
-
-def _in_range(factor: Factor, value) -> float:
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"levels of {factor.name} must be numbers, got {value!r}") from None
-    if not (math.isfinite(v) and factor.low <= v <= factor.high):
-        raise ValueError(
-            f"levels of {factor.name} must be within [{factor.low:g}, {factor.high:g}], "
-            f"got {value!r}"
-        )
-    return v

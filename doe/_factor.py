@@ -67,6 +67,23 @@ class Factor:
                     f"got {self.unit!r}"
                 )
 
+    def natural_level(self, value, label: str) -> float:
+        """``value`` as a natural level of this factor (float, within [low, high]).
+
+        Raises
+        ------
+        ValueError
+            ``"<label> must be a number"`` or ``"<label> must be within [low, high]"``, with
+            the value given.
+        """
+        try:
+            v = float(value)
+        except (TypeError, ValueError):
+            raise ValueError(f"{label} must be a number, got {value!r}") from None
+        if not (math.isfinite(v) and self.low <= v <= self.high):
+            raise ValueError(f"{label} must be within [{self.low:g}, {self.high:g}], got {value!r}")
+        return v
+
     @property
     def centre(self) -> float:
         """Centre of the range, ``(low + high) / 2`` (natural units)."""

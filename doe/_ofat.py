@@ -57,14 +57,14 @@ def one_factor_at_a_time(
     for name, value in dict(baseline or {}).items():
         if name not in base:
             raise ValueError(f"baseline must name factors of {names}, got {name!r}")
-        base[name] = _in_range(factors[names.index(name)], value, "baseline")
+        base[name] = factors[names.index(name)].natural_level(value, f"baseline {name}")
     if isinstance(levels, Mapping):
         sweeps = {}
         for name, values in levels.items():
             if name not in base:
                 raise ValueError(f"levels must name factors of {names}, got {name!r}")
             f = factors[names.index(name)]
-            sweeps[name] = sorted({_in_range(f, v, "levels") for v in values})
+            sweeps[name] = sorted({f.natural_level(v, f"levels {name}") for v in values})
         if not sweeps:
             raise ValueError("levels must name at least one factor to sweep, got none")
     else:
@@ -103,15 +103,3 @@ def one_factor_at_a_time(
         seed=seed,
         natural=natural,
     )
-
-
-def _in_range(factor: Factor, value, field: str) -> float:
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{field} {factor.name} must be a number, got {value!r}") from None
-    if not (math.isfinite(v) and factor.low <= v <= factor.high):
-        raise ValueError(
-            f"{field} {factor.name} must be within [{factor.low:g}, {factor.high:g}], got {value!r}"
-        )
-    return v
