@@ -204,22 +204,7 @@ class Simulation(MeshWallsMixin):
         self.cohesion_model = cohesion_model
         self._codes = (_ROLLING_CODES[rolling_model], _COHESION_CODES[cohesion_model])
         self._kernels = _step.KERNELS[self._codes]  # the law's kernels, picked once
-        self._interactions: dict = {}
-        for key, inter in dict(interactions).items():
-            if not (isinstance(key, tuple) and len(key) == 2):
-                raise ValueError(
-                    f"interactions keys must be (material, material) pairs, got {key!r}"
-                )
-            for name in key:
-                if name not in self._materials:
-                    raise ValueError(
-                        f"interactions key {key!r} names unknown material {name!r}; known: "
-                        f"{sorted(self._materials)}"
-                    )
-            if not isinstance(inter, Interaction):
-                raise ValueError(f"interactions[{key!r}] must be an Interaction, got {inter!r}")
-            check_interaction_for_models(key, inter, rolling_model, cohesion_model)
-            self._interactions[key] = inter
+        self._interactions = self._checked_interactions(interactions)
         nm = len(self._materials)
         self._prm = np.zeros((nm, nm), dtype=PAIR_DTYPE)
         self._resolved = np.zeros((nm, nm), dtype=bool)
@@ -311,6 +296,48 @@ class Simulation(MeshWallsMixin):
                 f"{field} must be one of {sorted(self._mat_index)}, got unknown material {name!r}"
             )
         return self._mat_index[name]
+
+    def _checked_interactions(self, interactions) -> dict:
+        """The interaction table as a dict, every key and value checked against the materials
+        and the contact models (ValueError naming the key otherwise)."""
+        checked: dict = {}
+        for key, inter in dict(interactions).items():
+            if not (isinstance(key, tuple) and len(key) == 2):
+                raise ValueError(
+                    f"interactions keys must be (material, material) pairs, got {key!r}"
+                )
+            for name in key:
+                if name not in self._materials:
+                    raise ValueError(
+                        f"interactions key {key!r} names unknown material {name!r}; known: "
+                        f"{sorted(self._materials)}"
+                    )
+            if not isinstance(inter, Interaction):
+                raise ValueError(f"interactions[{key!r}] must be an Interaction, got {inter!r}")
+            check_interaction_for_models(key, inter, self.rolling_model, self.cohesion_model)
+            checked[key] = inter
+        return checked
+
+    def set_interactions(self, interactions) -> None:
+        """Replace the pair interactions from the next step on (same form as the constructor's).
+
+        Particles, walls and contact histories are kept; every pair already in use is
+        re-resolved from the new table at once (a pair the table cannot resolve raises
+        ValueError and leaves the old table in place). Used to settle a bed without friction
+        and then restore the material's own coefficients.
+        """
+        table = self._checked_interactions(interactions)
+        saved = self._interactions, self._prm.copy(), self._resolved.copy()
+        used = np.argwhere(np.triu(self._resolved))
+        self._interactions = table
+        self._resolved[:] = False
+        try:
+            for a, b in used:
+                self._resolve(int(a), int(b))
+        except ValueError:
+            self._interactions, self._prm, self._resolved = saved
+            raise
+        self._stale = True  # a cohesion range may have changed: the next run rebuilds the list
 
     def _resolve(self, a: int, b: int):
         if self._resolved[a, b]:

@@ -8,6 +8,7 @@ from pathlib import Path
 import numba
 import numpy as np
 import pytest
+from repose import flank_angle
 from scipy.integrate import quad
 from scipy.optimize import brentq
 
@@ -222,6 +223,39 @@ def test_incline_non_rotating_slides_iff_tan_exceeds_mu(theta_deg, slides):
         assert (v2 - v1) / 0.1 == pytest.approx(a, rel=0.02)
     else:
         assert abs(x2 - x1) < 1e-7 and abs(v2) < 1e-5
+
+
+def test_set_interactions_changes_friction_mid_run_and_keeps_the_state():
+    """A Coulomb block on a 15 deg incline holds at mu 0.3 (tan 15 deg = 0.268), slides at
+    g (sin - 0.1 cos) once the table says mu 0.1, and is braked at g (0.3 cos - sin) once it
+    says 0.3 again."""
+    sim = _resting_sphere_sim(15.0, 0.3, rotation_locked=True)
+    sim.run(0.05)
+    v0 = sim.velocities[0, 0]
+    assert abs(v0) < 1e-5
+    slippery = {("bead", "floor"): Interaction(0.3, 0.1), ("bead", "bead"): Interaction(0.3, 0.1)}
+    sim.set_interactions(slippery)
+    sim.run(0.1)
+    th = math.radians(15.0)
+    a = 9.81 * (math.sin(th) - 0.1 * math.cos(th))
+    assert sim.n_particles == 1 and sim.time == pytest.approx(0.15)
+    assert (sim.velocities[0, 0] - v0) / 0.1 == pytest.approx(a, rel=0.02)
+    rough = {("bead", "floor"): Interaction(0.3, 0.3), ("bead", "bead"): Interaction(0.3, 0.3)}
+    sim.set_interactions(rough)
+    v1 = sim.velocities[0, 0]
+    sim.run(0.1)  # mu 0.3 brakes the sliding block at g (0.3 cos - sin) = 0.30 m/s2
+    braking = 9.81 * (0.3 * math.cos(th) - math.sin(th))
+    assert (v1 - sim.velocities[0, 0]) / 0.1 == pytest.approx(braking, rel=0.03)
+
+
+def test_set_interactions_refuses_an_incomplete_table_and_keeps_the_old_one():
+    sim = _resting_sphere_sim(15.0, 0.3, rotation_locked=True)
+    with pytest.raises(ValueError, match=r"interactions must contain the pair \('bead', 'floor'\)"):
+        sim.set_interactions({("bead", "bead"): Interaction(0.3, 0.1)})
+    with pytest.raises(ValueError, match=r"interactions key .* unknown material 'glass'"):
+        sim.set_interactions({("bead", "glass"): Interaction(0.3, 0.1)})
+    sim.run(0.05)
+    assert abs(sim.velocities[0, 0]) < 1e-5  # still held at mu 0.3
 
 
 @pytest.mark.parametrize("theta_deg,slips", [(40.0, False), (55.0, True)])
@@ -490,22 +524,7 @@ def heap_angle(rolling_friction: float, n_batches: int = 24, seed: int = 0) -> f
         sim.run(0.06)
     sim.run(0.6)
     assert sim.kinetic_energy() < 1e-6
-    pos = sim.positions
-    edges = np.arange(-0.09, 0.0901, 2 * R_HEAP)
-    centres, tops = [], []
-    for lo, hi in zip(edges[:-1], edges[1:], strict=True):
-        sel = (pos[:, 0] >= lo) & (pos[:, 0] < hi)
-        if sel.any():
-            centres.append(0.5 * (lo + hi))
-            tops.append(pos[sel, 2].max())
-    centres, tops = np.array(centres), np.array(tops)
-    h = tops.max()
-    angles = []
-    for side in (centres < 0, centres > 0):
-        band = side & (tops > 0.2 * h) & (tops < 0.8 * h)
-        slope = np.polyfit(centres[band], tops[band], 1)[0]
-        angles.append(math.degrees(math.atan(abs(slope))))
-    return float(np.mean(angles))
+    return flank_angle(sim.positions, 0.09, 2 * R_HEAP)
 
 
 @pytest.mark.slow
