@@ -20,7 +20,10 @@ Modes
 Fill level and bulk density: ``fill_level`` f asks for the mass ``f * V_free * rho_bulk`` (the
 material's bulk density, or ``DEFAULT_SOLID_FRACTION`` times the solid density where no bulk
 density is known). Coarse particles in a narrow channel may not reach it (wall porosity); the
-achieved value is ``fill_fraction``.
+achieved value is ``fill_fraction``. The bed is placed on a loose lattice and settles between
+fill rounds with sliding and rolling friction switched off (:meth:`_ConveyorRun._fill`), so it
+packs as a poured, compacted bed does rather than keeping the lattice's loose 0.49 solid
+fraction; the material's own coefficients come back for a last settle before measuring.
 
 Steady state and errors: mass flow, torque and (full mode) the hold-up are reduced to one value
 per screw revolution; the start-up transient is cut by MSER truncation of those batch means
@@ -273,6 +276,14 @@ def _check_inputs(conveyor, material, speed_rpm, fill_level, mode, fidelity, see
                 f"region, got {tags!r}"
             )
     return material, speed, fill, preset
+
+
+def _frictionless(interactions: dict) -> dict:
+    """The interaction table with sliding and rolling friction set to zero (settling)."""
+    return {
+        pair: dataclasses.replace(inter, friction=0.0, rolling_friction=0.0)
+        for pair, inter in interactions.items()
+    }
 
 
 def _bulk_density(material) -> tuple[float, str]:
@@ -608,18 +619,29 @@ class _ConveyorRun:
         return mass / (self.free_volume * self.bulk_density)
 
     def _fill(self):
+        """Place the target mass in rounds; settle without friction, then with it.
+
+        Each round places what fits on the loose lattice and lets it settle for the preset's
+        ``settle_time`` with sliding and rolling friction off (cohesion and restitution kept):
+        frictionless spheres pack densely, so the next round finds room where a frictional bed
+        would have kept the lattice's voids. (Seed 002's screw at 4 diameters across, fill 0.95
+        asked, friction 0.5 / rolling 0.4: 0.74 placed with friction, 0.86 without.) The
+        material's coefficients then return for one more ``settle_time`` before measuring.
+        """
         target = self.fill * self.free_volume * self.bulk_density
         self.fill_target_mass = target
         sample_time = self.sample_every * self.dt
         settle = max(1, math.ceil(self.preset.settle_time / sample_time)) * sample_time
+        self.sim.set_interactions(_frictionless(self.eng.interactions))
         for _ in range(self.preset.fill_rounds):
             count = int(math.floor((target - self.inserted_mass) / self.mean_mass + 1e-9))
             if count <= 0:
                 break
-            placed = self._insert(count, (0.0, self.length))
-            if placed == 0.0 or self.inserted_mass >= target - self.mean_mass:
+            if self._insert(count, (0.0, self.length)) == 0.0:
                 break
             self._run(settle)  # whole sample intervals: samples stay on revolution boundaries
+        self.sim.set_interactions(self.eng.interactions)
+        self._run(settle)
         reached = self._fill_of(self.inserted_mass)
         if reached < FILL_SHORTFALL_WARNING * self.fill:
             warnings.warn(
