@@ -984,21 +984,33 @@ def _steel_wall(**overrides: Any) -> WallMaterial:
 
 
 def limestone_powder() -> BulkMaterial:
-    """Limestone powder of seed 002 (Table 1, calibrated DEM parameters).
+    """Limestone powder of seed 002 (Table 1), its friction calibrated on Table 1's angle of repose.
 
     From seed 002 Table 1: DEM solid density 1980 kg/m3, DEM particle radius 3 mm (uniform),
-    internal (particle-particle) friction 0.24, external (particle-wall) friction 0.44, bulk
-    density 1170 kg/m3, angle of repose 36.4 deg (real granulation 1-20 um, so the 3 mm
-    particles are not a defined coarse-graining factor). Seed 002's conveyor: D 160 mm, d 70 mm,
-    pitch 75 mm.
+    external (particle-wall) friction 0.44, bulk density 1170 kg/m3, angle of repose 36.4 deg
+    (real granulation 1-20 um, so the 3 mm particles are not a defined coarse-graining factor).
+    Seed 002's conveyor: D 160 mm, d 70 mm, pitch 75 mm.
+
+    Particle-particle friction 0.5 and rolling friction 0.4 (particle and wall pairs), not
+    Table 1's internal friction 0.24: calibrated here, as seed 002 calibrated its own set, on
+    the measured angle of repose. A poured heap of these 3 mm spheres (quasi-2D, the stiffness
+    ``quick`` uses) stands at 36.3 deg with 0.5 / 0.4 and at 19.8 deg with Table 1's 0.24 and
+    rolling 0.05; with 0.24, no rolling friction (0.3-0.8) lifts it above about 29.5 deg
+    (docs/validation.md, "Conveyor", session 4; ``tests/solver/test_limestone_calibration.py``).
+    This engine's rolling torque is capped at ``mu_r R* F_n`` (R* = R/2 between equal
+    spheres), half EDEM's type-A torque for the same coefficient. Seed 002's sensitivity
+    study with Table 1's values is ``studies/specs/limestone-sensitivity.toml``; Table 1's set
+    is ``limestone_powder().replace(friction=0.24, rolling_friction=0.05,
+    wall_rolling_friction=0.05)``. The poured bulk density of the calibrated spheres is
+    1205 kg/m3 (solid fraction 0.61), within 3 % of Table 1's 1170, so the solid density stays.
 
     Not in seed 002 (which found restitution and rolling resistance hardly change the results,
     its Figs. 3d-f and 4d-e), chosen and documented here:
 
     * particle Young's modulus 20 GPa and Poisson ratio 0.25: limestone in the Chung & Ooi
       (2011) DEM benchmark (issue 3); presets reduce the stiffness.
-    * restitution 0.5 (particle-particle and particle-wall) and rolling friction 0.05 (both),
-      constant-torque rolling model (EDEM 2019's standard one): generic assumptions.
+    * restitution 0.5 (particle-particle and particle-wall), constant-torque rolling model
+      (EDEM 2019's standard one): generic assumptions.
     * wall: structural steel defaults (see :class:`WallMaterial`).
     """
     name = "limestone-powder"
@@ -1008,8 +1020,8 @@ def limestone_powder() -> BulkMaterial:
             Phase(name, radius=3.0e-3, density=1980.0, youngs_modulus=2.0e10, poisson_ratio=0.25),
         ),
         contacts=(
-            Contact(name, name, restitution=0.5, friction=0.24, rolling_friction=0.05),
-            Contact(name, "steel", restitution=0.5, friction=0.44, rolling_friction=0.05),
+            Contact(name, name, restitution=0.5, friction=0.5, rolling_friction=0.4),
+            Contact(name, "steel", restitution=0.5, friction=0.44, rolling_friction=0.4),
         ),
         wall=_steel_wall(),
         cohesion_model=None,
@@ -1017,11 +1029,12 @@ def limestone_powder() -> BulkMaterial:
         bulk_density=1170.0,
         angle_of_repose_deg=36.4,
         coarse_graining=None,
-        source="seed 002 Table 1 (density, radius, internal and external friction, bulk density, "
-        "angle of repose)",
-        notes="not in seed 002: E 20 GPa and nu 0.25 (limestone, Chung & Ooi 2011), restitution "
-        "0.5 and rolling friction 0.05 for both pairs (assumed; seed 002 Figs. 3d-f show they "
-        "hardly matter), wall = structural steel defaults",
+        source="seed 002 Table 1 (density, radius, external friction, bulk density, angle of "
+        "repose; particle friction and rolling friction calibrated on its angle of repose)",
+        notes="particle friction 0.5 and rolling friction 0.4 (both pairs) calibrated on Table "
+        "1's 36.4 deg angle of repose instead of its internal friction 0.24 (a 19.8 deg heap "
+        "here); not in seed 002: E 20 GPa and nu 0.25 (limestone, Chung & Ooi 2011), "
+        "restitution 0.5, wall = structural steel defaults",
     )
 
 

@@ -26,13 +26,17 @@ def test_names_and_unknown_name():
     assert "'sand'" in msg and all(n in msg for n in materials.names())
 
 
-def test_limestone_powder_is_seed_002_table_1():
+def test_limestone_powder_is_seed_002_table_1_calibrated_on_its_angle_of_repose():
     m = materials.get("limestone-powder")
     (p,) = m.phases
     assert p.density == 1980.0  # DEM solid density, Table 1
     assert p.radius == 3.0e-3  # radius of a DEM particle 3 mm, Table 1
-    assert m.contact(p.name, p.name).friction == 0.24  # internal friction, Table 1
     assert m.contact(p.name, "steel").friction == 0.44  # external friction, Table 1
+    # calibrated on Table 1's 36.4 deg (tests/solver/test_limestone_calibration.py), not its 0.24
+    assert m.contact(p.name, p.name).friction == 0.5
+    assert m.contact(p.name, p.name).rolling_friction == 0.4
+    assert m.contact(p.name, "steel").rolling_friction == 0.4
+    assert "0.24" in m.notes and "calibrated" in m.source
     assert m.bulk_density == 1170.0  # Table 1
     assert m.angle_of_repose_deg == 36.4  # Table 1
     assert m.cohesion_model is None and not m.is_cohesive

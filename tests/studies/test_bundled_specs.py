@@ -51,13 +51,15 @@ def test_limestone_sensitivity_crosses_seed_002_ofat_with_every_speed_and_fill()
     assert len(baselines) == 6
     base = plan.inputs[plan.points[0].key]
     assert base["material"]["name"] == "limestone-powder"
-    # seed 002 Table 1: radius 3 mm, internal friction 0.24, external friction 0.44
+    # seed 002 Table 1: radius 3 mm, internal friction 0.24, external friction 0.44; the
+    # study's assumed rolling friction 0.05 for both pairs
     assert base["material"]["overrides"] == {
         "particle_radius": 0.003,
         "friction": 0.24,
         "wall_friction": 0.44,
         "restitution": 0.5,
         "rolling_friction": 0.05,
+        "wall_rolling_friction": 0.05,
     }
     assert base["geometry"] == {
         "screw_diameter": 0.16,
@@ -67,10 +69,12 @@ def test_limestone_sensitivity_crosses_seed_002_ofat_with_every_speed_and_fill()
         "clearance": 0.005,
         "housing": "tube",
     }
-    # the baseline material equals the library's limestone (the overrides restate it)
+    # the baseline material is seed 002's Table 1 set, not the library's calibrated friction
     from solver import materials
     from studies._evaluate import build_material
 
-    library = materials.get("limestone-powder")
-    assert build_material(base["material"]).contacts == library.contacts
-    assert build_material(base["material"]).phases == library.phases
+    table_1 = materials.get("limestone-powder").replace(
+        friction=0.24, rolling_friction=0.05, wall_rolling_friction=0.05
+    )
+    assert build_material(base["material"]).contacts == table_1.contacts
+    assert build_material(base["material"]).phases == table_1.phases
