@@ -32,7 +32,8 @@ numbers for one conveyor, material and speed (recorded with every result):
   the target mass does not fit at once, the bed settles for ``settle_time`` and the free space
   is topped up, at most ``fill_rounds`` times.
 
-Resolution: ``quick`` puts 2.4 particle diameters across the channel, moved out of the
+Resolution: ``quick`` puts 2.4 particle diameters across the channel and at least 6 along a
+pitch, whichever is finer, moved out of the
 flight-rim entrapment band (clearance, 2 clearance) by :func:`clear_of_entrapment`: a parcel in
 that band is caught between the rim and the housing and driven into the housing by the
 kinematic screw. Session-1 runs at 4 and 2.5 across on the seed 004 screw (7.75 and 12.4 mm
@@ -40,6 +41,14 @@ parcels, clearance 6 mm: both inside the widened band) stopped at the engine's 2
 limit; at 2.4 across (12.9 mm, just above the band) a 1 m run at 200 rpm ran 10 revolutions with
 a largest overlap of 13 %. Seed 002's own particles are 8.3 diameters across its channel
 (``paper``).
+
+The pitch rule (session 5): seed 002's screw has a short pitch for its channel (75 mm against
+50 mm), and 2.4 across left 3.6 parcels of 20.8 mm along a pitch. A bulk as frictional as
+its limestone (friction 0.5, rolling 0.4) then jammed between the flight faces: at 40 rpm and
+fill 0.95 it conveyed at 0.33 of the capacity, against 0.53-0.56 at 4 across (12.5 mm, 6 per
+pitch) and 0.66 with the seed's own 3 mm particles; the trend in friction reversed
+(docs/validation.md, "Conveyor"). 6 per pitch gives seed 002's screw 12.5 mm parcels and leaves
+the seed 004 screw (12.9 mm parcels, 6.4 per pitch) as it was.
 
 Meshes: ``quick`` and ``smoke`` use DEM-resolution copies of the screw and housing meshes
 (:func:`mesh_conveyor`: helix segment about one parcel diameter, at least
@@ -136,6 +145,9 @@ class Fidelity:
         Full mode only: simulate at most this many pitches of the conveyor (inlet pitch
         included); length-proportional responses (torque, power, wear rate) are scaled to the
         conveyor's length. None: the whole length.
+    min_diameters_per_pitch : float or None
+        At least this many largest-particle diameters along one pitch (the coarse graining is
+        refined until they fit); None: no pitch rule.
     """
 
     name: str
@@ -152,6 +164,7 @@ class Fidelity:
     settle_time: float
     mesh_edge_diameters: float | None = None
     max_pitches: int | None = None
+    min_diameters_per_pitch: float | None = None
 
     def to_dict(self) -> dict:
         """All fields as a plain dict."""
@@ -192,6 +205,7 @@ PRESETS: dict[str, Fidelity] = {
         settle_time=0.1,
         mesh_edge_diameters=1.0,
         max_pitches=4,
+        min_diameters_per_pitch=6.0,
     ),
     "paper": Fidelity(
         name="paper",
@@ -387,7 +401,10 @@ def resolve(preset: Fidelity, conveyor, material, speed_rpm: float) -> ResolvedF
     if preset.diameters_across is None:
         scale = 1.0
     else:
-        scale = max(1.0, h / (2.0 * preset.diameters_across * material.max_radius))
+        diameter = h / preset.diameters_across
+        if preset.min_diameters_per_pitch is not None:
+            diameter = min(diameter, conveyor.pitch / preset.min_diameters_per_pitch)
+        scale = max(1.0, diameter / (2.0 * material.max_radius))
         scale = clear_of_entrapment(scale, material, conveyor.clearance, h)
     velocity = impact_velocity(conveyor, speed_rpm)
     # Softening: the most demanding phase (stiffest result) so that no phase overlaps more.

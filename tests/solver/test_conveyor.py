@@ -3,6 +3,7 @@ capacity, determinism, bad input; slow validations against the seed papers' tren
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 import warnings
@@ -11,7 +12,7 @@ import numpy as np
 import pytest
 
 from geometry import ScrewConveyor
-from solver import materials
+from solver import _fidelity, materials
 from solver.conveyor import ConveyorResult, simulate_conveyor
 
 SEED_002 = ScrewConveyor(
@@ -241,16 +242,36 @@ def _limestone(speed, fill=0.95, fidelity="quick", seed=0, **overrides):
 
 
 @pytest.mark.slow
-def test_seed_002_mass_flow_is_linear_in_speed_and_near_capacity():
+def test_seed_002_mass_flow_is_linear_in_speed():
     speeds = np.array([10.0, 20.0, 40.0, 60.0])
     results = [_limestone(s) for s in speeds]
     flow = np.array([r.mass_flow for r in results])
     slope, intercept = np.polyfit(speeds, flow, 1)
     fit = slope * speeds + intercept
     r2 = 1 - np.sum((flow - fit) ** 2) / np.sum((flow - flow.mean()) ** 2)
-    print("seed 002 flows", flow, "R2", r2, "eta40", results[2].volumetric_efficiency)
+    print("seed 002 flows", flow, "R2", r2, "eta", [r.volumetric_efficiency for r in results])
     assert r2 >= 0.98
-    assert 0.6 <= results[2].volumetric_efficiency <= 1.05
+
+
+#: quick's numerics (3 % design overlap, dt 20 % of Rayleigh) at the material's own particles:
+#: seed 002's 3 mm limestone, 8.3 diameters across its channel.
+QUICK_AT_SEED_PARTICLES = dataclasses.replace(
+    _fidelity.get("quick"), name="quick-seed-particles", diameters_across=None
+)
+
+
+@pytest.mark.slow
+def test_seed_002_mass_flow_at_40_rpm_is_near_capacity_with_the_seed_particles():
+    """Seed 002's own 3 mm particles (about 13,000): the band 0.6-1.05 of the theoretical
+    capacity at fill 1 and 1170 kg/m3. Quick's coarse parcels (12.5 mm) convey less of a bulk
+    this frictional (docs/validation.md, "Conveyor"). About 40 min on one thread."""
+    res = _limestone(40.0, fidelity=QUICK_AT_SEED_PARTICLES)
+    d = res.details
+    print("seed 002 at 3 mm: eta", res.volumetric_efficiency, "fill", res.fill_fraction,
+          "n", res.n_particles, "axial", d["axial_speed_ratio"], "corotation", d["corotation"],
+          "wall", res.wall_time)  # fmt: skip
+    assert res.parameters["radii"]["limestone-powder"] == 3e-3
+    assert 0.6 <= res.volumetric_efficiency <= 1.05
 
 
 @pytest.mark.slow

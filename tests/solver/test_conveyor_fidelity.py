@@ -3,6 +3,7 @@ and the restitution the engine actually delivers at each preset's time step."""
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -47,6 +48,23 @@ def test_quick_coarse_grains_to_the_channel_and_softens_to_the_target_overlap():
     assert res.design_overlap_ratio == pytest.approx(ratio, rel=1e-12)
     shear = res.youngs_modulus / (2 * 1.4)
     assert res.dt == pytest.approx(0.2 * rayleigh(radius, 3490.0, shear, 0.4), rel=1e-12)
+
+
+def test_quick_puts_at_least_six_parcels_along_a_short_pitch():
+    """Seed 002's pitch (75 mm) is short for its 50 mm channel: 2.4 across would leave 3.6
+    parcels of 20.8 mm per pitch; the pitch rule makes them 75 / 6 = 12.5 mm (outside the
+    entrapment band 4.5-11 mm of its 5 mm clearance). Seed 004's 82.5 mm pitch already holds
+    6.4 of its 12.9 mm parcels, so its resolution is the channel's."""
+    quick = _fidelity.get("quick")
+    lime = _fidelity.resolve(quick, SEED_002, materials.get("limestone-powder"), 40.0)
+    assert 2.0 * lime.radii["limestone-powder"] == pytest.approx(0.075 / 6.0)
+    assert lime.scale == pytest.approx(0.075 / 6.0 / 6e-3)
+    alumina = _fidelity.resolve(quick, SEED_004, materials.get("alumina-abrasive"), 200.0)
+    diameter = 2.0 * alumina.radii["alumina-abrasive"]
+    assert SEED_004.pitch / diameter == pytest.approx(6.39, abs=0.01)
+    without_rule = dataclasses.replace(quick, name="no-pitch-rule", min_diameters_per_pitch=None)
+    coarse = _fidelity.resolve(without_rule, SEED_002, materials.get("limestone-powder"), 40.0)
+    assert 2.0 * coarse.radii["limestone-powder"] == pytest.approx(0.05 / 2.4)
 
 
 def test_paper_keeps_seed_particles_and_follows_lommen():
