@@ -29,8 +29,9 @@ numbers for one conveyor, material and speed (recorded with every result):
 * sampling: torque, power, kinetic energy and the section flux are sampled
   ``samples_per_revolution`` times per revolution.
 * filling: particles are placed on a jittered lattice in the free space from the bottom up; if
-  the target mass does not fit at once, the bed settles for ``settle_time`` and the free space
-  is topped up, at most ``fill_rounds`` times.
+  the target mass does not fit at once, the bed settles for ``settle_time`` without friction
+  and the free space is topped up, at most ``fill_rounds`` times; the material's friction then
+  returns for one more ``settle_time`` (solver.conveyor).
 
 Resolution: ``quick`` puts 2.4 particle diameters across the channel and at least 6 along a
 pitch, whichever is finer, moved out of the
@@ -65,8 +66,9 @@ intensity are not scaled. The truncation is recorded (``simulated_length``,
 ``length_scale``) and its effect measured in benchmarks/README.md.
 
 Filling: ``quick`` tops up 8 times (3 reached a fill of 0.39 of seed 002's free volume when 0.95
-was asked, 8 reached 0.61; coarse parcels do not pack to the bulk density, and a shortfall is
-warned about).
+was asked, 8 reached 0.61, with 20.8 mm parcels settling with friction; coarse parcels do not
+pack to the bulk density, and a shortfall is warned about). With the frictionless settling and
+12.5 mm parcels the calibrated limestone reaches 0.86.
 
 Design overlaps: ``quick`` 3 % at ``v_c`` (dt 4.8e-5 s for the seed 004 point; a 5 % run
 reached 19 % overlap, close to the engine's limit). ``smoke`` keeps 5 % for its short test
