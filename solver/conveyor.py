@@ -20,10 +20,13 @@ Modes
 Fill level and bulk density: ``fill_level`` f asks for the mass ``f * V_free * rho_bulk`` (the
 material's bulk density, or ``DEFAULT_SOLID_FRACTION`` times the solid density where no bulk
 density is known). Coarse particles in a narrow channel may not reach it (wall porosity); the
-achieved value is ``fill_fraction``. The bed is placed on a loose lattice and settles between
-fill rounds with sliding and rolling friction switched off (:meth:`_ConveyorRun._fill`), so it
-packs as a poured, compacted bed does rather than keeping the lattice's loose 0.49 solid
-fraction; the material's own coefficients come back for a last settle before measuring.
+achieved value is ``fill_fraction``. In periodic mode the bed is placed on a loose lattice and
+settles between fill rounds with sliding and rolling friction switched off
+(:meth:`_ConveyorRun._fill`), so it packs densely instead of keeping the lattice's loose 0.49
+solid fraction; the material's own coefficients come back for a last settle before measuring.
+A frictionless bed packs denser than a poured frictional one (random close packing, about 0.64,
+against 0.61 for the calibrated limestone), so where the parcels are fine enough for the walls
+not to limit it, the asked mass fills a little less than ``fill_level`` of the free volume.
 
 Steady state and errors: mass flow, torque and (full mode) the hold-up are reduced to one value
 per screw revolution; the start-up transient is cut by MSER truncation of those batch means
@@ -619,20 +622,25 @@ class _ConveyorRun:
         return mass / (self.free_volume * self.bulk_density)
 
     def _fill(self):
-        """Place the target mass in rounds; settle without friction, then with it.
+        """Place the target mass in rounds; in periodic mode settle without friction, then with it.
 
         Each round places what fits on the loose lattice and lets it settle for the preset's
-        ``settle_time`` with sliding and rolling friction off (cohesion and restitution kept):
-        frictionless spheres pack densely, so the next round finds room where a frictional bed
-        would have kept the lattice's voids. (Seed 002's screw at 4 diameters across, fill 0.95
-        asked, friction 0.5 / rolling 0.4: 0.74 placed with friction, 0.86 without.) The
-        material's coefficients then return for one more ``settle_time`` before measuring.
+        ``settle_time``. In periodic mode sliding and rolling friction are off meanwhile
+        (cohesion and restitution kept): frictionless spheres pack densely, so the next round
+        finds room where a frictional bed would have kept the lattice's voids. (Seed 002's screw
+        at 4 diameters across, fill 0.95 asked, friction 0.5 / rolling 0.4: 0.74 placed with
+        friction, 0.86 without.) The material's coefficients then return for one more
+        ``settle_time`` before measuring. Full mode settles with friction throughout.
         """
         target = self.fill * self.free_volume * self.bulk_density
         self.fill_target_mass = target
         sample_time = self.sample_every * self.dt
         settle = max(1, math.ceil(self.preset.settle_time / sample_time)) * sample_time
-        self.sim.set_interactions(_frictionless(self.eng.interactions))
+        # full mode: the initial fill only shortens the start-up (the inlet sets the steady fill),
+        # and a frictionless bed would be conveyed out of the open end or slide down an incline
+        frictionless = self.mode == "periodic"
+        if frictionless:
+            self.sim.set_interactions(_frictionless(self.eng.interactions))
         for _ in range(self.preset.fill_rounds):
             count = int(math.floor((target - self.inserted_mass) / self.mean_mass + 1e-9))
             if count <= 0:
@@ -640,8 +648,9 @@ class _ConveyorRun:
             if self._insert(count, (0.0, self.length)) == 0.0:
                 break
             self._run(settle)  # whole sample intervals: samples stay on revolution boundaries
-        self.sim.set_interactions(self.eng.interactions)
-        self._run(settle)
+        if frictionless:
+            self.sim.set_interactions(self.eng.interactions)
+            self._run(settle)
         reached = self._fill_of(self.inserted_mass)
         if reached < FILL_SHORTFALL_WARNING * self.fill:
             warnings.warn(
