@@ -250,8 +250,13 @@ def test_set_interactions_changes_friction_mid_run_and_keeps_the_state():
 
 def test_set_interactions_refuses_an_incomplete_table_and_keeps_the_old_one():
     sim = _resting_sphere_sim(15.0, 0.3, rotation_locked=True)
+    before = sim._interactions, sim._prm.copy(), sim._resolved.copy()
+    # the like pair resolves (with mu 0.1) before the missing bead-floor pair fails
     with pytest.raises(ValueError, match=r"interactions must contain the pair \('bead', 'floor'\)"):
         sim.set_interactions({("bead", "bead"): Interaction(0.3, 0.1)})
+    assert sim._interactions is before[0]
+    np.testing.assert_array_equal(sim._prm, before[1])
+    np.testing.assert_array_equal(sim._resolved, before[2])
     with pytest.raises(ValueError, match=r"interactions key .* unknown material 'glass'"):
         sim.set_interactions({("bead", "glass"): Interaction(0.3, 0.1)})
     sim.run(0.05)
