@@ -34,7 +34,7 @@ numbers for one conveyor, material and speed (recorded with every result):
   returns for one more ``settle_time`` (solver.conveyor).
 
 Resolution: ``quick`` puts 2.4 particle diameters across the channel and at least 6 along a
-pitch, whichever is finer, moved out of the
+pitch, whichever is finer (never finer than the material's own particles), moved out of the
 flight-rim entrapment band (clearance, 2 clearance) by :func:`clear_of_entrapment`: a parcel in
 that band is caught between the rim and the housing and driven into the housing by the
 kinematic screw. Session-1 runs at 4 and 2.5 across on the seed 004 screw (7.75 and 12.4 mm
@@ -49,7 +49,11 @@ its limestone (friction 0.5, rolling 0.4) then jammed between the flight faces: 
 fill 0.95 it conveyed at 0.33 of the capacity, against 0.53-0.56 at 4 across (12.5 mm, 6 per
 pitch) and 0.66 with the seed's own 3 mm particles; the trend in friction reversed
 (docs/validation.md, "Conveyor"). 6 per pitch gives seed 002's screw 12.5 mm parcels and leaves
-the seed 004 screw (12.9 mm parcels, 6.4 per pitch) as it was.
+the seed 004 screw (12.9 mm parcels, 6.4 per pitch) as it was. The entrapment rule comes after
+the pitch rule and wins: where its coarser way out is taken, a point can end below 6 per pitch
+(the horizontal CCD's points with clearance 7.14 mm: 15 mm parcels, 5.4-5.7 per pitch), and
+the parcel size then also moves with the pitch and screw-diameter factors (recorded per point,
+``parameters.radii``).
 
 Meshes: ``quick`` and ``smoke`` use DEM-resolution copies of the screw and housing meshes
 (:func:`mesh_conveyor`: helix segment about one parcel diameter, at least
@@ -149,7 +153,8 @@ class Fidelity:
         conveyor's length. None: the whole length.
     min_diameters_per_pitch : float or None
         At least this many largest-particle diameters along one pitch (the coarse graining is
-        refined until they fit); None: no pitch rule.
+        refined until they fit, unless the entrapment rule then coarsens it again or the
+        material's own particles are coarser); None: no pitch rule.
     """
 
     name: str

@@ -53,7 +53,7 @@ def test_quick_coarse_grains_to_the_channel_and_softens_to_the_target_overlap():
 def test_quick_puts_at_least_six_parcels_along_a_short_pitch():
     """Seed 002's pitch (75 mm) is short for its 50 mm channel: 2.4 across would leave 3.6
     parcels of 20.8 mm per pitch; the pitch rule makes them 75 / 6 = 12.5 mm (outside the
-    entrapment band 4.5-11 mm of its 5 mm clearance). Seed 004's 82.5 mm pitch already holds
+    entrapment band 4.5-10.5 mm of its 5 mm clearance). Seed 004's 82.5 mm pitch already holds
     6.4 of its 12.9 mm parcels, so its resolution is the channel's."""
     quick = _fidelity.get("quick")
     lime = _fidelity.resolve(quick, SEED_002, materials.get("limestone-powder"), 40.0)
