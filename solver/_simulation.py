@@ -321,10 +321,12 @@ class Simulation(MeshWallsMixin):
     def set_interactions(self, interactions) -> None:
         """Replace the pair interactions from the next step on (same form as the constructor's).
 
-        Particles, walls and contact histories are kept; every pair already in use is
-        re-resolved from the new table at once (a pair the table cannot resolve raises
-        ValueError and leaves the old table in place). Used to settle a bed without friction
-        and then restore the material's own coefficients.
+        Particles, walls and contact histories are kept; every pair resolved so far (including
+        materials whose particles have all left) is re-resolved from the new table at once (a
+        pair the table cannot resolve raises ValueError and leaves the old table in place).
+        Used to settle a bed without friction and then restore the material's own coefficients.
+        With the ``epsd`` rolling model a rolling spring of a contact that persists through a
+        spell at rolling friction 0 stays frozen and acts again when the friction returns.
         """
         table = self._checked_interactions(interactions)
         saved = self._interactions, self._prm.copy(), self._resolved.copy()
