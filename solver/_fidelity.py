@@ -29,9 +29,9 @@ numbers for one conveyor, material and speed (recorded with every result):
 * sampling: torque, power, kinetic energy and the section flux are sampled
   ``samples_per_revolution`` times per revolution.
 * filling: particles are placed on a jittered lattice in the free space from the bottom up; if
-  the target mass does not fit at once, the bed settles for ``settle_time`` without friction
-  and the free space is topped up, at most ``fill_rounds`` times; the material's friction then
-  returns for one more ``settle_time`` (solver.conveyor).
+  the target mass does not fit at once, the bed settles for ``settle_time`` (in periodic mode
+  without friction) and the free space is topped up, at most ``fill_rounds`` times; in periodic
+  mode the material's friction then returns for one more ``settle_time`` (solver.conveyor).
 
 Resolution: ``quick`` puts 2.4 particle diameters across the channel and at least 6 along a
 pitch, whichever is finer (never finer than the material's own particles), moved out of the
