@@ -994,8 +994,9 @@ def limestone_powder() -> BulkMaterial:
     Particle-particle friction 0.5 and rolling friction 0.4 (particle and wall pairs), not
     Table 1's internal friction 0.24: calibrated here, as seed 002 calibrated its own set, on
     the measured angle of repose. A poured heap of these 3 mm spheres (quasi-2D, the stiffness
-    ``quick`` uses) stands at 36.3-37.3 deg with 0.5 / 0.4 (two pours) and at 19.8 deg with Table 1's 0.24 and
-    rolling 0.05; with 0.24, no rolling friction (0.3-0.8) lifts it above about 29.5 deg
+    ``quick`` uses) stands at 36.3-37.3 deg with 0.5 / 0.4 (two pours) and at 19.8 deg with
+    Table 1's 0.24 and rolling 0.05; with 0.24, no rolling friction (0.3-0.8) lifts it above
+    about 29.5 deg
     (docs/validation.md, "Conveyor", session 4; ``tests/solver/test_limestone_calibration.py``).
     This engine's rolling torque is capped at ``mu_r R* F_n`` (R* = R/2 between equal
     spheres), half EDEM's type-A torque for the same coefficient. Seed 002's sensitivity
