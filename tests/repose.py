@@ -5,6 +5,20 @@ import math
 import numpy as np
 
 
+def pour(sim, region, radius, material, *, batches, count, interval, settle, first_seed=0):
+    """Pour ``batches`` batches of ``count`` spheres into ``region``, falling at 0.5 m/s.
+
+    Each batch is placed by ``Simulation.fill`` (seed ``first_seed + batch``) and falls for
+    ``interval`` s; the bed then settles for ``settle`` s. ``radius`` is a radius or a
+    (min, max) range, m.
+    """
+    for batch in range(batches):
+        sim.fill(region, radius, material, count=count, seed=first_seed + batch,
+                 velocities=(0.0, 0.0, -0.5))  # fmt: skip
+        sim.run(interval)
+    sim.run(settle)
+
+
 def flank_angle(positions, half_width: float, bin_width: float) -> float:
     """Mean slope angle of a heap's two flanks, deg.
 

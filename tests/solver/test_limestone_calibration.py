@@ -11,7 +11,7 @@ into a laterally periodic box, both at the stiffness the quick preset gives the 
 import numba
 import numpy as np
 import pytest
-from repose import flank_angle, slab_solid_fraction
+from repose import flank_angle, pour, slab_solid_fraction
 
 from solver import Box, Simulation, materials
 
@@ -52,10 +52,7 @@ def test_limestone_heap_stands_at_table_1_angle_of_repose(one_thread):
     sim.add_outlet(Box((-1, -1, -1), (-0.25, 1, 1)))
     sim.add_outlet(Box((0.25, -1, -1), (1, 1, 1)))
     slot = Box((-0.012, 0.0, 0.16), (0.012, ly, 0.22))
-    for batch in range(40):
-        sim.fill(slot, r, name, count=30, seed=batch, velocities=(0.0, 0.0, -0.5))
-        sim.run(0.08)
-    sim.run(1.0)
+    pour(sim, slot, r, name, batches=40, count=30, interval=0.08, settle=1.0)
     assert sim.kinetic_energy() < 1e-5
     angle = flank_angle(sim.positions, 0.25, 2 * r)
     print(f"limestone heap: {angle:.1f} deg (Table 1: 36.4 deg)")
@@ -70,11 +67,8 @@ def test_limestone_poured_bed_has_table_1_bulk_density(one_thread):
     r = 3.0e-3
     side = 8 * 2 * r
     sim, name, _ = _limestone_sim({"x": (0.0, side), "y": (0.0, side)})
-    for batch in range(30):
-        sim.fill(Box((0, 0, 0.14), (side, side, 0.2)), r, name, count=40, seed=100 + batch,
-                 velocities=(0.0, 0.0, -0.5))  # fmt: skip
-        sim.run(0.07)
-    sim.run(0.8)
+    pour(sim, Box((0, 0, 0.14), (side, side, 0.2)), r, name, batches=30, count=40,
+         interval=0.07, settle=0.8, first_seed=100)  # fmt: skip
     assert sim.kinetic_energy() < 1e-6
     z = np.sort(sim.positions[:, 2])
     surface = z[-40:].mean()

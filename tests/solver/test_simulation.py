@@ -8,7 +8,7 @@ from pathlib import Path
 import numba
 import numpy as np
 import pytest
-from repose import flank_angle
+from repose import flank_angle, pour
 from scipy.integrate import quad
 from scipy.optimize import brentq
 
@@ -523,11 +523,8 @@ def heap_angle(rolling_friction: float, n_batches: int = 24, seed: int = 0) -> f
     sim.add_outlet(Box((-1, -1, -1), (-0.09, 1, 1)))
     sim.add_outlet(Box((0.09, -1, -1), (1, 1, 1)))
     column = Box((-0.006, 0.0, 0.07), (0.006, ly, 0.09))
-    for b in range(n_batches):
-        sim.fill(column, (0.95 * R_HEAP, 1.05 * R_HEAP), "grain", count=40, seed=seed + b,
-                 velocities=(0.0, 0.0, -0.5))  # fmt: skip
-        sim.run(0.06)
-    sim.run(0.6)
+    pour(sim, column, (0.95 * R_HEAP, 1.05 * R_HEAP), "grain", batches=n_batches, count=40,
+         interval=0.06, settle=0.6, first_seed=seed)  # fmt: skip
     assert sim.kinetic_energy() < 1e-6
     return flank_angle(sim.positions, 0.09, 2 * R_HEAP)
 
