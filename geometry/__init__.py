@@ -1,6 +1,6 @@
 """Parametric screw conveyor geometry: validated parameters, analytic areas, volumes and the
 theoretical capacity, the standard (DIN 15262) drive power, and triangle meshes (trimesh) of
-flight, shaft, screw and housing.
+flight, shaft, screw and housing, and of a feed hopper over the inlet.
 
 Axis convention: conveyor axis along +x from x = 0 to x = length, screw axis at y = z = 0, +z up
 in the cross-section (a U-trough opens towards +z); gravity is tilted later by the inclination
@@ -9,6 +9,7 @@ in the cross-section (a U-trough opens towards +z); gravity is tilted later by t
 
 from geometry._capacity import INCLINATION_FACTOR_TABLE, inclination_factor, theoretical_mass_flow
 from geometry._conveyor import GeometryExport, GeometrySummary, ScrewConveyor
+from geometry._hopper import Hopper, ResolvedHopper, hopper_walls, housing_with_opening
 from geometry._mesh import REGIONS, MeshResolution
 from geometry._power_standard import (
     NO_LOAD_POWER_COEFFICIENT,
@@ -29,13 +30,17 @@ __all__ = [
     "FreeSpace",
     "GeometryExport",
     "GeometrySummary",
+    "Hopper",
     "Housing",
     "MeshResolution",
+    "ResolvedHopper",
     "ScrewConveyor",
     "StandardPower",
     "din15262_power",
     "free_space",
     "helicoid_area",
+    "hopper_walls",
+    "housing_with_opening",
     "inclination_factor",
     "theoretical_mass_flow",
 ]

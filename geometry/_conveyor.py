@@ -20,7 +20,7 @@ import numpy as np
 import pandas as pd
 import trimesh
 
-from geometry import _capacity, _config, _mesh, _sections, _validate
+from geometry import _capacity, _config, _hopper, _mesh, _sections, _validate
 from geometry._sections import FreeSpace, Housing
 
 MESH_PARTS: tuple[str, ...] = ("flight", "shaft", "screw", "housing")
@@ -555,8 +555,12 @@ class ScrewConveyor:
         bulk_density: float | None = None,
         fill: float = 1.0,
         inclination_factor: float | None = None,
+        hopper=None,
     ) -> GeometryExport:
         """Write flight.stl, shaft.stl, screw.stl, housing.stl and geometry.json to `directory`.
+
+        With a `Hopper`, housing.stl is the housing with the hopper's opening cut out, and
+        hopper.stl holds the hopper's walls; geometry.json gains the resolved hopper.
 
         STL files are binary, in metres, in the package's axis convention. geometry.json holds
         `summary(...).to_dict()`: the parameters, analytics and, when speed_rpm and bulk_density
@@ -568,6 +572,8 @@ class ScrewConveyor:
             Created if missing.
         speed_rpm, bulk_density, fill, inclination_factor : optional
             As for `summary`.
+        hopper : Hopper, optional
+            A feed hopper over the inlet (`geometry.Hopper`).
 
         Returns
         -------
@@ -576,13 +582,19 @@ class ScrewConveyor:
         out = Path(directory)
         out.mkdir(parents=True, exist_ok=True)
         summary = self.summary(speed_rpm, bulk_density, fill, inclination_factor)
+        meshes = {part: self.mesh(part) for part in MESH_PARTS}
+        record = summary.to_dict()
+        if hopper is not None:
+            meshes["housing"] = _hopper.housing_with_opening(self, hopper)
+            meshes["hopper"] = _hopper.hopper_walls(self, hopper)
+            record["hopper"] = asdict(hopper.resolved(self))
         files = {}
-        for part in MESH_PARTS:
+        for part, mesh in meshes.items():
             path = out / f"{part}.stl"
-            self.mesh(part).export(path, file_type="stl")
+            mesh.export(path, file_type="stl")
             files[part] = path
         path = out / "geometry.json"
-        path.write_text(json.dumps(summary.to_dict(), indent=2) + "\n")
+        path.write_text(json.dumps(record, indent=2) + "\n")
         files["summary"] = path
         return GeometryExport(directory=out, files=files, summary=summary)
 

@@ -32,6 +32,7 @@ REGIONS: dict[str, int] = {
     "root": 4,
     "end": 5,
     "housing": 6,
+    "hopper": 7,
 }
 
 
