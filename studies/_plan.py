@@ -331,4 +331,9 @@ def plan_study(spec: StudySpec) -> StudyPlan:
             )
         )
         inputs[key] = point
-    return StudyPlan(design=design, points=tuple(points), inputs=inputs)
+    plan = StudyPlan(design=design, points=tuple(points), inputs=inputs)
+    if spec.multifidelity is not None:
+        from studies._multifidelity_study import check_plan
+
+        check_plan(spec, plan)
+    return plan

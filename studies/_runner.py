@@ -67,9 +67,15 @@ class CampaignProgress:
 
 
 def _timed_evaluate(evaluate: Evaluate, task: PointTask) -> tuple:
-    """Worker side: evaluate one task and time it (runs in the worker process)."""
-    started = time.time()
+    """Worker side: evaluate one task and time it (runs in the worker process).
+
+    The outcome's record gains ``cpu_time``: the worker process's CPU time for the point, s
+    (all its threads; a point runs on one numba thread, so on a loaded machine this is the
+    point's cost where the wall time is not)."""
+    started, cpu = time.time(), time.process_time()
     outcome = evaluate(task.inputs)
+    record = {**outcome.record, "cpu_time": time.process_time() - cpu}
+    outcome = PointOutcome(responses=outcome.responses, record=record)
     return outcome, socket.gethostname(), started, time.time()
 
 

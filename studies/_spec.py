@@ -13,6 +13,20 @@ outer one takes the names of its `levels` table and the inner one the rest); `ty
 is every combination of typed `levels`. A response with `normalise = "baseline"` also reports
 `<name>_norm`, its value over the baseline point's (at the same outer settings); it needs a
 design with baseline points (`ofat`, or `crossed` with an `ofat` inner part).
+
+`[multifidelity]` makes a two-level study (`MultiFidelitySpec`): every design point runs at the
+`low` preset, a subset of `high_points` of them also at the finer `high` preset, and each
+response gets a correction model high ~ rho * low + delta(x) (`surrogate.MultiFidelity`)::
+
+    [multifidelity]
+    low = "quick"            # every design point
+    high = "fine"            # finer on the ladder smoke < quick < fine < paper
+    high_points = "auto"     # or an integer; "auto" = the fewest the delta accepts
+    delta = "auto"           # "linear", "gp" or "auto" (by leave-one-out error)
+    select_on = "power"      # optional: the response whose low values choose the subset
+
+The study's `fidelity` key is then not allowed (the levels say it), and
+`StudySpec.fidelity` is the low level, at which the design points run.
 """
 
 from __future__ import annotations
@@ -70,6 +84,8 @@ MODES = ("periodic", "full")
 FIDELITIES = ("smoke", "quick", "fine", "paper")
 SURROGATES = ("linear", "interaction", "quadratic", "cubic", "gp", "rbf", "power-law")
 GOAL_KINDS = ("max", "min", "target", "range")
+#: correction models of a multi-fidelity study (surrogate.MultiFidelity's `delta`)
+DELTAS = ("linear", "gp", "auto")
 
 _TOP_KEYS = {
     "name",
@@ -86,6 +102,7 @@ _TOP_KEYS = {
     "responses",
     "goals",
     "confirmation",
+    "multifidelity",
 }
 
 
@@ -140,6 +157,39 @@ class GoalSpec:
 
 
 @dataclass(frozen=True)
+class MultiFidelitySpec:
+    """The `[multifidelity]` table: two fidelity presets and the correction model.
+
+    Attributes
+    ----------
+    low, high : str
+        Presets of the ladder (`FIDELITIES`), `high` finer than `low`.
+    high_points : int or "auto"
+        Design points that also run at `high`; "auto" is the fewest `delta` accepts
+        (`surrogate.min_high_points`).
+    delta : {"linear", "gp", "auto"}
+        Correction model of every response.
+    select_on : str
+        Response whose low values choose the D-optimal high points (one subset for all
+        responses; default the first `[responses]` entry).
+    """
+
+    low: str
+    high: str
+    high_points: int | str
+    delta: str
+    select_on: str
+
+    def n_high(self, n_factors: int) -> int:
+        """Design points that run at the high level for `n_factors` factors."""
+        if self.high_points != "auto":
+            return int(self.high_points)
+        from surrogate import min_high_points
+
+        return min_high_points(self.delta, n_factors)
+
+
+@dataclass(frozen=True)
 class StudySpec:
     """A validated study. `text` is the file as written; `spec_hash` its SHA-256."""
 
@@ -158,15 +208,31 @@ class StudySpec:
     goals: tuple[GoalSpec, ...]
     confirmation: bool
     text: str = field(repr=False, default="")
+    multifidelity: MultiFidelitySpec | None = None
 
     @property
     def spec_hash(self) -> str:
         return hashlib.sha256(self.text.encode("utf-8")).hexdigest()
 
     def with_fidelity(self, fidelity: str) -> StudySpec:
-        """The same study at another fidelity preset (the hash changes with it)."""
+        """The same study at another fidelity preset (the hash changes with it).
+
+        Raises
+        ------
+        SpecError
+            For an unknown preset, and for a multi-fidelity study (its `[multifidelity]`
+            levels are the fidelity; one override cannot say which level it means).
+        """
         _check_choice("fidelity", fidelity, FIDELITIES)
         from dataclasses import replace
+
+        mf = self.multifidelity
+        if mf is not None:
+            raise SpecError(
+                f"--fidelity must not be given for a multi-fidelity study (its levels are "
+                f"multifidelity.low = {mf.low!r} and multifidelity.high = {mf.high!r}; edit "
+                f"those instead), got {fidelity!r}"
+            )
 
         return replace(
             self, fidelity=fidelity, text=self.text + f"\n# fidelity overridden: {fidelity}\n"
@@ -205,6 +271,11 @@ def parse_spec(text: str, *, source: str = "<spec>") -> StudySpec:
         required=("name", "geometry", "material", "factors", "design", "responses"),
     )
     name = _string("name", raw["name"])
+    if "multifidelity" in raw and "fidelity" in raw:
+        raise SpecError(
+            "fidelity must not be set in a study with [multifidelity] (its levels are "
+            f"multifidelity.low and multifidelity.high), got {raw['fidelity']!r}"
+        )
     fidelity = _check_choice("fidelity", raw.get("fidelity", "quick"), FIDELITIES)
     mode = _check_choice("mode", raw.get("mode", "periodic"), MODES)
     seed = _integer("seed", raw.get("seed", 0), minimum=0)
@@ -219,6 +290,10 @@ def parse_spec(text: str, *, source: str = "<spec>") -> StudySpec:
     confirmation = _confirmation(raw.get("confirmation", {}))
     if confirmation and not goals:
         raise SpecError("confirmation.enabled needs at least one [[goals]] entry")
+    multifidelity = None
+    if "multifidelity" in raw:
+        multifidelity = _multifidelity(raw["multifidelity"], responses, len(factors))
+        fidelity = multifidelity.low
     return StudySpec(
         name=name,
         description=_string("description", raw.get("description", "")),
@@ -235,6 +310,7 @@ def parse_spec(text: str, *, source: str = "<spec>") -> StudySpec:
         goals=goals,
         confirmation=confirmation,
         text=text,
+        multifidelity=multifidelity,
     )
 
 
@@ -502,6 +578,59 @@ def _goals(items, responses: set[str]) -> tuple[GoalSpec, ...]:
             )
         )
     return tuple(out)
+
+
+def _multifidelity(table, responses: tuple[ResponseSpec, ...], n_factors: int) -> MultiFidelitySpec:
+    """The `[multifidelity]` table; the rules that need the design (its size, a centre point)
+    are checked when the study is planned (`studies._multifidelity_study.check_plan`)."""
+    from surrogate import min_high_points
+
+    _check_table("multifidelity", table)
+    _check_keys(
+        "multifidelity",
+        table,
+        {"low", "high", "high_points", "delta", "select_on"},
+        required=("low", "high"),
+    )
+    low = _check_choice("multifidelity.low", table["low"], FIDELITIES)
+    high = _check_choice("multifidelity.high", table["high"], FIDELITIES)
+    if FIDELITIES.index(high) <= FIDELITIES.index(low):
+        raise SpecError(
+            f"multifidelity.high must be finer than multifidelity.low ({low!r}) on the ladder "
+            f"{' < '.join(FIDELITIES)}, got {high!r}"
+        )
+    delta = _check_choice("multifidelity.delta", table.get("delta", "auto"), DELTAS)
+    need = min_high_points(delta, n_factors)
+    high_points = table.get("high_points", "auto")
+    if high_points != "auto":
+        if isinstance(high_points, bool) or not isinstance(high_points, int):
+            raise SpecError(
+                f'multifidelity.high_points must be "auto" or an integer, got {high_points!r}'
+            )
+        if high_points < need:
+            raise SpecError(
+                f"multifidelity.high_points must be >= {need} (the fewest delta = {delta!r} "
+                f"accepts with {n_factors} factors), got {high_points}"
+            )
+    names = [r.name for r in responses]
+    select_on = _string("multifidelity.select_on", table.get("select_on", names[0]))
+    if select_on not in names:
+        raise SpecError(
+            f"multifidelity.select_on must be one of the [responses] ({', '.join(names)}), "
+            f"got {select_on!r}"
+        )
+    if delta in ("linear", "auto"):
+        for r in responses:
+            if r.surrogate == "linear":
+                raise SpecError(
+                    f"responses.{r.name}.surrogate must have curvature (interaction, quadratic, "
+                    f"cubic, gp, rbf) for multifidelity.delta = {delta!r}: rho is not "
+                    "identifiable from a linear delta on a low model that is linear in the "
+                    "factors; got 'linear' (or set multifidelity.delta = 'gp')"
+                )
+    return MultiFidelitySpec(
+        low=low, high=high, high_points=high_points, delta=delta, select_on=select_on
+    )
 
 
 def _confirmation(table) -> bool:

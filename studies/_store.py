@@ -6,6 +6,7 @@ runner writes.
 
 Tables
 ------
+meta       named values: the schema version, a multi-fidelity study's high-point selection
 study      the spec text and hash, package versions, creation time (one row)
 points     one row per design point: key (hash of everything that determines its result), design
            index, coded and natural values (JSON), seed, status, attempts, host, start, end,
@@ -83,7 +84,9 @@ class PlannedPoint:
     design_index : int
         Row of the design (0-based, standard order) or of the confirmation list.
     role : str
-        "design" for design points, "confirmation" for confirmation runs.
+        "design" for design points, "high" for the design points a multi-fidelity study also
+        runs at its high fidelity (design_index: the design point's), "confirmation" for
+        confirmation runs.
     coded, natural : dict
         Factor values in coded and natural units.
     seed : int
@@ -225,6 +228,19 @@ class RunStore:
             )
         return True
 
+    # -- meta ------------------------------------------------------------------------------
+    def meta(self, name: str) -> str | None:
+        """The stored value of `name` in the meta table, or None."""
+        row = self._db.execute("SELECT value FROM meta WHERE name = ?", (name,)).fetchone()
+        return None if row is None else row["value"]
+
+    def set_meta(self, name: str, value: str) -> None:
+        """Store `value` under `name` (replacing an earlier one), in one transaction."""
+        with self._db:
+            self._db.execute(
+                "INSERT OR REPLACE INTO meta (name, value) VALUES (?, ?)", (name, str(value))
+            )
+
     # -- points ----------------------------------------------------------------------------
     def plan(self, points: Iterable[PlannedPoint]) -> None:
         """Insert planned points that are not in the store yet (existing rows are kept)."""
@@ -345,7 +361,9 @@ class RunStore:
     # -- tables ----------------------------------------------------------------------------
     def points_frame(self, role: str | None = "design") -> pd.DataFrame:
         """One row per point: bookkeeping columns, natural factor values and response values
-        (`<name>` and `<name>_stderr`), read from one consistent snapshot."""
+        (`<name>` and `<name>_stderr`), read from one consistent snapshot. ``cpu_time`` (s) is
+        the worker process's CPU time for the point as the runner measured it (None for
+        results stored before it did)."""
         query = "SELECT * FROM points"
         args: tuple = ()
         if role is not None:
@@ -383,6 +401,7 @@ class RunStore:
             }
             result = point["result"] or {}
             record["steady"] = result.get("steady")
+            record["cpu_time"] = result.get("cpu_time")
             record["warnings"] = "; ".join(result.get("warnings", []))
             record.update(point["natural"])
             record.update(responses.get(point["key"], {}))
