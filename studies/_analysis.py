@@ -1,14 +1,18 @@
 """Fit each response's surrogate from the stored points and run the desirability optimisation.
 
 The analysis reads only the store and the spec, so `screwdoe report DIR` can rebuild it at any
-time; it is deterministic (fixed optimiser seed).
+time; it is deterministic (fixed optimiser seed). In a multi-fidelity study the fits are the
+low level's, each response also gets its corrected model from the high points
+(`studies._multifidelity_analysis`), and the corrected models drive the optimum, its
+intervals, the extrapolation flags and the confirmation verdict; the low models' own optimum is
+kept beside it for the comparison.
 """
 
 from __future__ import annotations
 
 import logging
 import warnings
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import pandas as pd
 
@@ -50,6 +54,20 @@ class StudyAnalysis:
     bound: float
     notes: tuple[str, ...] = field(default_factory=tuple)
     extrapolation: dict = field(default_factory=dict)
+    fidelity: object | None = None  # studies._multifidelity_analysis.FidelityAnalysis
+
+    def driving_models(self) -> dict:
+        """The model of every response that the optimum rests on: the corrected model in a
+        multi-fidelity study (None where it has none), else the fitted surrogate."""
+        if self.fidelity is not None:
+            return {name: fit.model for name, fit in self.fidelity.corrected.items()}
+        return {name: fit.model for name, fit in self.fits.items()}
+
+    def driving_verdicts(self) -> dict:
+        """The verdict of every response's driving model (`driving_models`), where it has one:
+        `CorrectedVerdict` in a multi-fidelity study, else `surrogate.ModelVerdict`."""
+        fits = self.fidelity.corrected if self.fidelity is not None else self.fits
+        return {name: fit.verdict for name, fit in fits.items() if fit.verdict is not None}
 
 
 def fit_response(spec: StudySpec, data: pd.DataFrame, response) -> ResponseFit:
@@ -126,7 +144,36 @@ def design_bound(spec: StudySpec, data: pd.DataFrame) -> float:
     return round(bound, 9)
 
 
-def analyse(spec: StudySpec, frame: pd.DataFrame) -> StudyAnalysis:
+def optimise(spec: StudySpec, models: dict, bound: float, *, what: str = "surrogate"):
+    """The desirability optimum of the spec's goals over `models` (response -> model or None).
+
+    Returns
+    -------
+    tuple
+        ``(optimum or None, error or None, warning messages)``; `what` names the models in the
+        error when a goal's model is missing.
+    """
+    import surrogate
+
+    failed = [g.response for g in spec.goals if models.get(g.response) is None]
+    if failed:
+        return None, f"no {what} for {', '.join(failed)}; optimisation skipped", []
+    goals = {g.response: surrogate_goal(g) for g in spec.goals}
+    try:
+        with warnings.catch_warnings(record=True) as records:
+            warnings.simplefilter("always")
+            optimum = surrogate.optimize(
+                {name: models[name] for name in goals}, goals, factors=doe_factors(spec),
+                region="cube", bound=bound, seed=0,
+            )  # fmt: skip
+    except ValueError as exc:
+        return None, str(exc), []
+    return optimum, None, [str(r.message) for r in records]
+
+
+def analyse(
+    spec: StudySpec, frame: pd.DataFrame, high: pd.DataFrame | None = None
+) -> StudyAnalysis:
     """Fit every response and optimise the goals over the design region.
 
     Parameters
@@ -134,6 +181,8 @@ def analyse(spec: StudySpec, frame: pd.DataFrame) -> StudyAnalysis:
     spec : StudySpec
     frame : DataFrame
         `RunStore.points_frame()` of the design points.
+    high : DataFrame, optional
+        A multi-fidelity study's high points (`RunStore.points_frame("high")`).
     """
     import surrogate
 
@@ -141,32 +190,40 @@ def analyse(spec: StudySpec, frame: pd.DataFrame) -> StudyAnalysis:
     missing = frame[frame["status"] != "done"] if len(frame) else frame
     fits = {r.name: fit_response(spec, done, r) for r in spec.responses}
     bound = design_bound(spec, frame)
+    fidelity = None
+    if spec.multifidelity is not None:
+        from studies._multifidelity_analysis import analyse_fidelity
+
+        fidelity = analyse_fidelity(spec, fits, done, high, ALPHA)
     optimum, optimum_error = None, None
     optimum_warnings: list[str] = []
     if spec.goals:
-        models = {g.response: fits[g.response].model for g in spec.goals}
-        failed = [name for name, model in models.items() if model is None]
-        if failed:
-            optimum_error = f"no surrogate for {', '.join(failed)}; optimisation skipped"
+        if fidelity is None:
+            optimum, optimum_error, optimum_warnings = optimise(
+                spec, {n: f.model for n, f in fits.items()}, bound
+            )
         else:
-            goals = {g.response: surrogate_goal(g) for g in spec.goals}
-            try:
-                with warnings.catch_warnings(record=True) as records:
-                    warnings.simplefilter("always")
-                    optimum = surrogate.optimize(
-                        models, goals, factors=doe_factors(spec), region="cube", bound=bound, seed=0
-                    )
-                optimum_warnings = [str(r.message) for r in records]
-            except ValueError as exc:
-                optimum_error = str(exc)
+            models = {n: f.model for n, f in fidelity.corrected.items()}
+            optimum, optimum_error, optimum_warnings = optimise(
+                spec, models, bound, what="corrected model"
+            )
+            low_opt, low_error, _ = optimise(spec, {n: f.model for n, f in fits.items()}, bound)
+            fidelity = replace(fidelity, low_optimum=low_opt, low_optimum_error=low_error)
     flags = {}
     if optimum is not None:
         settings = {k: float(v) for k, v in optimum.natural.items()}
-        flags = {
-            name: surrogate.extrapolation(fits[name].model, settings)
-            for name in optimum.goals
-            if isinstance(fits[name].model, surrogate.ResponseSurface)
-        }
+        for name in optimum.goals:
+            low_model = fits[name].model
+            if fidelity is not None:
+                from studies._multifidelity_analysis import corrected_extrapolation
+
+                flag = corrected_extrapolation(low_model, fidelity.corrected[name].model, settings)
+            elif isinstance(low_model, surrogate.ResponseSurface):
+                flag = surrogate.extrapolation(low_model, settings)
+            else:
+                flag = None
+            if flag is not None:
+                flags[name] = flag
     notes = [f"optimisation: {message}" for message in optimum_warnings]
     if len(missing):
         notes.append(
@@ -182,18 +239,19 @@ def analyse(spec: StudySpec, frame: pd.DataFrame) -> StudyAnalysis:
         bound=bound,
         notes=tuple(notes),
         extrapolation=flags,
+        fidelity=fidelity,
     )
 
 
 def study_confirmation_verdict(analysis: StudyAnalysis, confirmation):
     """The confirmation run judged goal by goal (`surrogate.confirmation_verdict`), with the
-    models' verdicts and the optimum's distance from the design's hull; None without an
-    optimum or a confirmation."""
+    driving models' verdicts (`StudyAnalysis.driving_verdicts`) and the optimum's distance from
+    the design's hull; None without an optimum or a confirmation."""
     from surrogate import confirmation_verdict
 
     opt = analysis.optimum
     if opt is None or confirmation is None:
         return None
-    verdicts = {n: f.verdict for n, f in analysis.fits.items() if n in opt.goals and f.verdict}
+    verdicts = {n: v for n, v in analysis.driving_verdicts().items() if n in opt.goals}
     hull = max((f.hull_distance for f in analysis.extrapolation.values()), default=None)
     return confirmation_verdict(confirmation, opt.goals, model_verdicts=verdicts, outside_hull=hull)

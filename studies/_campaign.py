@@ -4,6 +4,10 @@
 second call (or `--resume` after a kill) runs only what is missing. `rebuild_report` redoes the
 analysis and the report from the store alone.
 
+A multi-fidelity study (`[multifidelity]`) runs its design points at the low preset, then the
+chosen subset at the high preset (`studies._multifidelity_study`), both in the same store; its
+optimum comes from the corrected models and its confirmation runs at the high preset.
+
 Before the first point of a local pool or cluster starts, the solver's kernels are compiled once
 per machine if numba's cache is cold (`studies._warmup`), instead of by every worker at once.
 
@@ -32,6 +36,13 @@ from typing import TYPE_CHECKING
 
 from studies._analysis import StudyAnalysis, analyse
 from studies._hashing import content_key
+from studies._multifidelity_study import (
+    HIGH_ROLE,
+    high_spec,
+    level_label,
+    run_high_stage,
+    stored_selection,
+)
 from studies._plan import plan_study, point_inputs, solver_version
 from studies._report import write_report
 from studies._resolution import resolution_guard
@@ -126,25 +137,30 @@ def run_study(
     evaluate = evaluate or _default_evaluate()
     out_dir = Path(out_dir)
     plan = plan_study(spec)  # validates every point before anything runs
-    for flag in resolution_guard(spec, plan):
-        log.warning(flag.message())
+    mf = spec.multifidelity
+    for fidelity in (spec.fidelity,) if mf is None else (mf.low, mf.high):
+        for flag in resolution_guard(spec, plan, fidelity):
+            log.warning(flag.message())
     with RunStore(out_dir) as store:
         store.bind_study(spec.name, spec.text, spec.spec_hash, package_versions())
         store.plan(plan.points)
         _check_planned(store, plan.points, out_dir)
         tasks = [PointTask(p.key, plan.inputs[p.key]) for p in plan.points]
         todo = [t for t in tasks if store.point(t.key)["status"] != "done"]
-        log.info("%d design points, %d to run, %s", len(tasks), len(todo), pool.describe())
+        label = level_label(spec, "low")
+        log.info("%d %s, %d to run, %s", len(tasks), label, len(todo), pool.describe())
         if real_solver and todo:
             _warm_kernels(pool, todo[0].inputs, progress)
-        ran = run_points(store, tasks, evaluate, pool, progress=progress, label="design points")
+        ran = run_points(store, tasks, evaluate, pool, progress=progress, label=label)
+        if mf is not None:
+            more = run_high_stage(spec, plan, store, evaluate, pool, progress=progress)
+            ran = _sum_runs(ran, more)
         analysis = _analyse_cached(spec, store, out_dir)
         confirmation = None
         if spec.confirmation and analysis.optimum is not None and analysis.optimum.feasible:
             task = _confirmation_task(spec, analysis, store)
-            more = run_points(
-                store, [task], evaluate, pool, progress=progress, label="confirmation"
-            )
+            label = "confirmation" if mf is None else f"confirmation ({mf.high})"
+            more = run_points(store, [task], evaluate, pool, progress=progress, label=label)
             ran = _sum_runs(ran, more)
             confirmation = _confirmation_from_store(spec, analysis, store)
         report = _finish(spec, analysis, confirmation, store, out_dir, reuse=_nothing_ran(ran))
@@ -200,7 +216,7 @@ def rebuild_report(out_dir: str | Path) -> StudyOutcome:
         if study is None:
             raise ValueError(f"{out_dir} holds no study (empty store)")
         spec = parse_spec(study["spec_text"], source=str(out_dir))
-        analysis = analyse(spec, store.points_frame("design"))
+        analysis = analyse(spec, store.points_frame("design"), _high_frame(spec, store))
         confirmation = _confirmation_from_store(spec, analysis, store)
         report = _finish(spec, analysis, confirmation, store, out_dir, reuse=False)
         counts = store.progress()
@@ -214,10 +230,17 @@ def rebuild_report(out_dir: str | Path) -> StudyOutcome:
     )
 
 
+def _high_frame(spec: StudySpec, store: RunStore):
+    """The store's high points of a multi-fidelity study, else None."""
+    return None if spec.multifidelity is None else store.points_frame(HIGH_ROLE)
+
+
 def _confirmation_point(spec: StudySpec, analysis: StudyAnalysis) -> tuple[str, dict, dict]:
-    """Key, natural settings and simulation inputs of the confirmation run at the optimum."""
+    """Key, natural settings and simulation inputs of the confirmation run at the optimum (at
+    the high preset in a multi-fidelity study)."""
     settings = {k: float(v) for k, v in analysis.optimum.natural.items()}
-    inputs = point_inputs(spec, settings, spec.seed)
+    at = spec if spec.multifidelity is None else high_spec(spec)
+    inputs = point_inputs(at, settings, spec.seed)
     return content_key({**inputs, "role": "confirmation"}), settings, inputs
 
 
@@ -276,7 +299,14 @@ def _finish(spec, analysis, confirmation, store, out_dir: Path, *, reuse: bool) 
     key_file.unlink(missing_ok=True)  # a report half-written below is never taken as current
     export_surrogates(analysis, out_dir / "surrogates")
     written = write_report(
-        spec, analysis, store.points_frame("design"), confirmation, store.study() or {}, out_dir
+        spec,
+        analysis,
+        store.points_frame("design"),
+        confirmation,
+        store.study() or {},
+        out_dir,
+        high_points=_high_frame(spec, store),
+        selection=stored_selection(store) if spec.multifidelity is not None else None,
     )
     key_file.write_text(key + "\n", encoding="utf-8")
     return written
@@ -318,15 +348,18 @@ def report_key(spec: StudySpec, store: RunStore) -> str:
     return digest.hexdigest()
 
 
-def analysis_key(spec: StudySpec, design: pd.DataFrame) -> str:
-    """Hex SHA-256 of what `analyse` reads: the design points' rows, the spec text, the package
-    versions and the analysis source (`analysis_source_digest`)."""
+def analysis_key(spec: StudySpec, design: pd.DataFrame, high: pd.DataFrame | None = None) -> str:
+    """Hex SHA-256 of what `analyse` reads: the design points' rows (and a multi-fidelity
+    study's high points'), the spec text, the package versions and the analysis source
+    (`analysis_source_digest`)."""
     digest = hashlib.sha256()
+    high_rows = "" if high is None or not len(high) else high.sort_values("key").to_csv(index=False)
     for part in (
         spec.text,
         content_key(package_versions()),
         analysis_source_digest(),
         design.sort_values("key").to_csv(index=False),
+        high_rows,
     ):
         digest.update(part.encode("utf-8"))
         digest.update(b"\0")
@@ -350,7 +383,8 @@ def analysis_cache_path(out_dir: Path) -> Path:
 def _analyse_cached(spec: StudySpec, store: RunStore, out_dir: Path) -> StudyAnalysis:
     """`analyse` of the stored design points, or the kept analysis of the same content."""
     design = store.points_frame("design")
-    key = analysis_key(spec, design)
+    high = _high_frame(spec, store)
+    key = analysis_key(spec, design, high)
     path = analysis_cache_path(out_dir)
     try:
         kept = pickle.loads(path.read_bytes())
@@ -359,7 +393,7 @@ def _analyse_cached(spec: StudySpec, store: RunStore, out_dir: Path) -> StudyAna
             return kept["analysis"]
     except Exception:  # noqa: BLE001 - no usable cache entry: analyse
         pass
-    analysis = analyse(spec, design)
+    analysis = analyse(spec, design, high)
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
         partial = path.with_suffix(f".{os.getpid()}.tmp")
@@ -387,12 +421,38 @@ def analysis_source_digest() -> str:
     return digest.hexdigest()[:12]
 
 
+#: The file that says why a multi-fidelity study's surrogates directory holds no model.
+NOT_EXPORTED_FILENAME = "NOT-EXPORTED.txt"
+
+
+def corrected_export_refusal(analysis: StudyAnalysis) -> str:
+    """Why a multi-fidelity study's corrected models are not exported (one paragraph)."""
+    names = ", ".join(analysis.fidelity.corrected)
+    return (
+        f"Not exported: {names}. The answer of this study is each response's corrected model "
+        f"(high = rho * low + delta, {analysis.fidelity.high} over {analysis.fidelity.low}), "
+        "and the model files and code generators hold one fitted surrogate refitted from its "
+        "own stored runs on load, which a corrected model is not. Exporting the low-level "
+        "models instead would hand a controller the low-fidelity answer as if it were the "
+        "corrected one."
+    )
+
+
 def export_surrogates(analysis: StudyAnalysis, directory: Path) -> list[Path]:
     """Write every fitted response surface as JSON, C and Structured Text (not those fitted
-    with a response transform: model files and generated code evaluate the plain polynomial)."""
+    with a response transform: model files and generated code evaluate the plain polynomial).
+
+    A multi-fidelity study exports nothing: its corrected models have no model file, and its
+    low-level models are not the answer. `NOT_EXPORTED_FILENAME` in `directory` says so.
+    """
     from surrogate import ResponseSurface
 
     directory.mkdir(parents=True, exist_ok=True)
+    if analysis.fidelity is not None:
+        message = corrected_export_refusal(analysis)
+        log.warning("surrogates: %s", message)
+        (directory / NOT_EXPORTED_FILENAME).write_text(message + "\n", encoding="utf-8")
+        return []
     written = []
     for name, fit in analysis.fits.items():
         if fit.model is None:

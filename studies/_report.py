@@ -33,6 +33,9 @@ def write_report(
     confirmation,
     study_row: dict,
     out_dir: str | Path,
+    *,
+    high_points: pd.DataFrame | None = None,
+    selection=None,
 ) -> Path:
     """Write `out_dir/report.html` and its figures; returns the report path.
 
@@ -46,17 +49,27 @@ def write_report(
     confirmation : surrogate.Confirmation or None
     study_row : dict
         The store's study record (versions, creation time).
+    high_points : DataFrame, optional
+        A multi-fidelity study's high points (`RunStore.points_frame("high")`).
+    selection : studies._multifidelity_study.HighSelection, optional
+        Its recorded high-point selection.
     """
     out_dir = Path(out_dir)
     figures = out_dir / "figures"
     figures.mkdir(parents=True, exist_ok=True)
     doc = HtmlDocument(title=f"screwdoe study: {spec.name}")
     points = add_normalised(spec, points)
-    _summary(doc, spec, points, analysis, confirmation)
+    _summary(doc, spec, points, analysis, confirmation, high_points)
     _design(doc, spec, points)
     _results(doc, spec, points)
+    if high_points is not None and len(high_points):
+        _results(doc, spec, high_points, level=spec.multifidelity.high)
     if baseline_design(spec.design):
         _sensitivity(doc, spec, analysis, points, figures)
+    if analysis.fidelity is not None:
+        from studies._fidelity_report import fidelity_section
+
+        fidelity_section(doc, spec, analysis, points, high_points, selection, figures)
     flags = resolution_flags(spec)
     for response in spec.responses:
         _response(doc, spec, analysis.fits[response.name], figures, analysis, flags)
@@ -66,14 +79,14 @@ def write_report(
     return doc.write(out_dir / "report.html")
 
 
-def resolution_flags(spec: StudySpec) -> list:
-    """The resolution guard's flags of the spec's design at its fidelity (none for a spec
-    whose points cannot be planned here, e.g. an unknown material)."""
+def resolution_flags(spec: StudySpec, fidelity: str | None = None) -> list:
+    """The resolution guard's flags of the spec's design at `fidelity` (default its own; none
+    for a spec whose points cannot be planned here, e.g. an unknown material)."""
     from studies._plan import plan_study
     from studies._resolution import resolution_guard
 
     try:
-        return resolution_guard(spec, plan_study(spec))
+        return resolution_guard(spec, plan_study(spec), fidelity)
     except ValueError:
         return []
 
@@ -95,15 +108,38 @@ def _term_label(term: str, units: dict) -> str:
     return "*".join(display_name(part, units.get(part)) for part in term.split("*"))
 
 
-def points_finished(points: pd.DataFrame, confirmation) -> str:
-    """``27 of 27 design points, + 1 confirmation``: the same counts as `screwdoe status`."""
+def points_finished(points: pd.DataFrame, confirmation, high: str = "") -> str:
+    """``27 of 27 design points, + 1 confirmation``: the same counts as `screwdoe status`;
+    `high` (a multi-fidelity study's high-point count, ``", + 8 of 8 ..."``) goes between."""
     done = int((points["status"] == "done").sum()) if len(points) else 0
-    text = f"{done} of {len(points)} design points"
+    text = f"{done} of {len(points)} design points{high}"
     return text + (", + 1 confirmation" if confirmation is not None else "")
 
 
+def _fidelity_words(spec: StudySpec) -> str:
+    """The study's fidelity: its preset, or both levels of a multi-fidelity study."""
+    if spec.multifidelity is None:
+        return spec.fidelity
+    from studies._fidelity_report import fidelity_text
+
+    return fidelity_text(spec)
+
+
+def _high_finished(spec: StudySpec, high: pd.DataFrame | None) -> str:
+    if spec.multifidelity is None:
+        return ""
+    from studies._fidelity_report import high_points_finished
+
+    return high_points_finished(spec, high)
+
+
 def _summary(
-    doc: HtmlDocument, spec: StudySpec, points: pd.DataFrame, analysis: StudyAnalysis, confirmation
+    doc: HtmlDocument,
+    spec: StudySpec,
+    points: pd.DataFrame,
+    analysis: StudyAnalysis,
+    confirmation,
+    high: pd.DataFrame | None = None,
 ) -> None:
     doc.heading("Study summary")
     if spec.description:
@@ -116,8 +152,8 @@ def _summary(
         ),
         "responses": ", ".join(_label(r.name, r.unit) for r in spec.responses),
         "material": spec.material["name"],
-        "mode / fidelity": f"{spec.mode} / {spec.fidelity}",
-        "points finished": points_finished(points, confirmation),
+        "mode / fidelity": f"{spec.mode} / {_fidelity_words(spec)}",
+        "points finished": points_finished(points, confirmation, _high_finished(spec, high)),
     }
     doc.table(pd.DataFrame({"value": rows}).rename_axis("item"))
     verdicts = [f.verdict for f in analysis.fits.values() if f.verdict is not None]
@@ -139,7 +175,13 @@ def _summary(
             ),
             index=False,
             caption=f"Model verdicts (alpha = {verdicts[0].alpha:g}; rules in each response's "
-            "section)",
+            "section)"
+            + (
+                ""
+                if spec.multifidelity is None
+                else f" of the low-level ({spec.multifidelity.low}) response surfaces; the "
+                "corrected models' verdicts are in the Fidelity section"
+            ),
             formats={"R-sq (%)": ".2f", "R-sq(pred) (%)": ".2f"},
             status_column="status",
         )
@@ -188,8 +230,12 @@ def _design(doc: HtmlDocument, spec: StudySpec, points: pd.DataFrame) -> None:
     )
 
 
-def _results(doc: HtmlDocument, spec: StudySpec, points: pd.DataFrame) -> None:
-    doc.heading("Results")
+def _results(
+    doc: HtmlDocument, spec: StudySpec, points: pd.DataFrame, level: str | None = None
+) -> None:
+    """The responses of every point; `level` names a multi-fidelity study's high level (its
+    own section, after the design points')."""
+    doc.heading("Results" if level is None else f"Results at the high fidelity ({level})")
     cols = ["design_index", "status"]
     for r in spec.responses:
         cols += [c for c in (r.name, f"{r.name}_stderr") if c in points]
@@ -201,6 +247,8 @@ def _results(doc: HtmlDocument, spec: StudySpec, points: pd.DataFrame) -> None:
     if "wall_time" in points:
         cols.append("wall_time")
     caption = "Responses with batch-means standard errors (s.e.)"
+    if spec.multifidelity is not None:
+        caption += f" at {level or spec.multifidelity.low} fidelity"
     if "steady" in cols:
         caption += "; steady: the run reached a steady window before its duration ran out"
     if any(r.normalise for r in spec.responses):
@@ -347,6 +395,18 @@ def _response(
     from surrogate import ResponseSurface, write_standard_plots
 
     doc.heading(f"Response: {fit.name}{f' [{fit.unit}]' if fit.unit else ''}")
+    units = _units(spec)
+    if analysis.fidelity is not None:
+        from studies._fidelity_report import corrected_response
+
+        low = spec.multifidelity.low
+        doc.paragraph(
+            f"Two models: the corrected model, which the optimum rests on, and below it the "
+            f"low-level ({low}) response surface fitted on every design point, whose ANOVA, "
+            "coefficients, equations and figures follow."
+        )
+        corrected_response(doc, spec, analysis.fidelity.corrected.get(fit.name), units)
+        doc.heading(f"Low-level model: {low}, {fit.n_points} design points", level=3)
     if fit.model is None:
         doc.paragraph(f"No surrogate: {fit.error}", "note")
         return
@@ -356,7 +416,6 @@ def _response(
     if not isinstance(model, ResponseSurface):
         doc.paragraph(f"{type(model).__name__} surrogate fitted on {fit.n_points} points.")
         return
-    units = _units(spec)
     _verdict(doc, fit.verdict)
     for flag in flags:
         if fit.name in flag.responses:
@@ -516,12 +575,15 @@ def _optimisation(
     if opt is None:
         doc.paragraph(f"No optimum: {analysis.optimum_error}", "note")
         return
+    if analysis.fidelity is not None:
+        doc.paragraph(
+            f"The optimum, its predictions and their intervals are the corrected models' "
+            f"({analysis.fidelity.high} = rho * {analysis.fidelity.low} + delta); the low "
+            "models' own optimum is compared with it in the Fidelity section."
+        )
     doc.paragraph(opt.message, None if opt.feasible else "note")
-    poor = [
-        name
-        for name in opt.goals
-        if analysis.fits[name].verdict is not None and analysis.fits[name].verdict.status == "fail"
-    ]
+    verdicts = analysis.driving_verdicts()
+    poor = [name for name in opt.goals if name in verdicts and verdicts[name].status == "fail"]
     text = (
         f"Composite desirability D = {opt.desirability:.4f} of the predictions "
         f"(search region: {opt.region}, coded bound {opt.bound:g})."
@@ -605,7 +667,13 @@ def _extrapolation(doc: HtmlDocument, analysis: StudyAnalysis, units: dict) -> N
         index=False,
         caption="Extrapolation at the optimum: Euclidean distance in coded units from the "
         "convex hull of the design points (0 inside), and how far each prediction lies beyond "
-        "the range of the observed values (response units)",
+        "the range of the observed values (response units)"
+        + (
+            f"; the corrected prediction against the high-fidelity ({analysis.fidelity.high}) "
+            "observations"
+            if analysis.fidelity is not None
+            else ""
+        ),
         status_column="status",
     )
 
@@ -622,6 +690,11 @@ def _confirmation(
         return
     units = _units(spec)
     opt = analysis.optimum
+    if spec.multifidelity is not None:
+        doc.paragraph(
+            f"Simulated at the high fidelity ({spec.multifidelity.high}), against the corrected "
+            "models' predictions."
+        )
     if opt is not None:
         verdict = study_confirmation_verdict(analysis, confirmation)
         doc.verdict(
@@ -676,7 +749,7 @@ def _confirmation(
 def _metadata(doc: HtmlDocument, spec: StudySpec, points: pd.DataFrame, study_row: dict) -> None:
     doc.heading("Run metadata")
     rows = {
-        "fidelity": spec.fidelity,
+        "fidelity": _fidelity_words(spec),
         "mode": spec.mode,
         "spec hash": spec.spec_hash[:16],
         "machine": f"{platform.node()} ({platform.machine()}, {platform.system()})",

@@ -24,7 +24,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--fidelity",
         default=None,
         choices=("smoke", "quick", "fine", "paper"),
-        help="override the study's fidelity preset",
+        help="override the study's fidelity preset (refused for a multi-fidelity study: "
+        "its [multifidelity] levels say it)",
     )
     where = parser.add_mutually_exclusive_group()
     where.add_argument(
@@ -76,8 +77,8 @@ def run(args) -> int:
         print(opt.message)
     elif outcome.analysis.optimum_error:
         print(f"no optimum: {outcome.analysis.optimum_error}")
-    not_predicting = [n for n, f in outcome.analysis.fits.items()
-                      if f.verdict is not None and f.verdict.status == "fail"]  # fmt: skip
+    not_predicting = [n for n, v in outcome.analysis.driving_verdicts().items()
+                      if v.status == "fail"]  # fmt: skip
     if opt is not None and not_predicting:
         print(f"the optimum rests on models that do not predict: {', '.join(not_predicting)}")
     verdict = study_confirmation_verdict(outcome.analysis, outcome.confirmation)

@@ -22,7 +22,14 @@ def run(args) -> int:
     name = study["name"] if study else "(no study recorded)"
     design = _counts(frame, "design")
     confirmation = _counts(frame, "confirmation")
-    extra = f"; + {confirmation.done} confirmation" if confirmation.done else ""
+    high = _counts(frame, "high")
+    extra = ""
+    if high.total:
+        extra += (
+            f"; high fidelity {high.done}/{high.total} done, {high.running} running, "
+            f"{high.pending} pending, {high.failed} failed"
+        )
+    extra += f"; + {confirmation.done} confirmation" if confirmation.done else ""
     print(
         f"study {name}: {design.done}/{design.total} design points done, {design.running} "
         f"running, {design.pending} pending, {design.failed} failed{extra}"
