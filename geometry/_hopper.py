@@ -49,12 +49,20 @@ class Hopper:
         takes exactly its inner diameter); None: the housing's inner diameter.
     start : float
         x of the opening's feed-end edge, >= 0 and inside the inlet pitch (< pitch).
+    ledge : float
+        Tube only: horizontal ledge, >= 0, at the height of the opening's edges between each
+        edge and its side wall, which then stands at ``|y| = width / 2 + ledge``. A side wall
+        at the edge itself makes a gap with the turning flight rim that narrows to the clearance
+        at the edge; particles larger than the clearance are wedged into it (the descending
+        rim drags them down). A ledge at least one particle diameter (plus its margin) wider
+        than that gap leaves no place where a particle touches both rim and wall.
     """
 
     head: float
     length: float | None = None
     width: float | None = None
     start: float = 0.0
+    ledge: float = 0.0
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "head", positive("hopper head", self.head))
@@ -66,6 +74,10 @@ class Hopper:
         if start < 0.0:
             raise ValueError(f"hopper start must be >= 0 m, got {start:g}")
         object.__setattr__(self, "start", start)
+        ledge = finite("hopper ledge", self.ledge)
+        if ledge < 0.0:
+            raise ValueError(f"hopper ledge must be >= 0 m, got {ledge:g}")
+        object.__setattr__(self, "ledge", ledge)
 
     def to_dict(self) -> dict:
         """The fields as a plain dict."""
@@ -94,6 +106,14 @@ class ResolvedHopper:
     edge_angle : float
         Tube only: half-angle of the opening seen from the axis, measured from +z, rad
         (``asin(width / (2 R_h))``); pi / 2 for a U-trough.
+    ledge : float
+        Width of each ledge (tube only; 0 for a U-trough).
+    edge_height : float
+        Height of the opening's edges, where ledges and side walls begin (tube:
+        ``R_h cos(edge_angle)``; U-trough: its side height).
+    housing_radius : float
+    tube : bool
+        Whether the housing is a tube (else a U-trough).
     """
 
     start: float
@@ -102,6 +122,10 @@ class ResolvedHopper:
     base: float
     top: float
     edge_angle: float
+    ledge: float
+    edge_height: float
+    housing_radius: float
+    tube: bool
 
     @classmethod
     def on(cls, hopper: Hopper, conveyor) -> ResolvedHopper:
@@ -137,30 +161,53 @@ class ResolvedHopper:
                 f"got {end:g}"
             )
         r_h = conveyor.housing_radius
-        if conveyor.housing == "tube":
+        tube = conveyor.housing == "tube"
+        if not tube and hopper.ledge > 0.0:
+            raise ValueError(
+                f"hopper ledge applies only to housing 'tube' (a U-trough's sides are its "
+                f"walls), got {hopper.ledge:g} with housing {conveyor.housing!r}"
+            )
+        if tube:
             base, edge = r_h, math.asin(min(1.0, 0.5 * width / r_h))
+            edge_height = r_h * math.cos(edge)
         else:
-            base, edge = conveyor.side_height, 0.5 * math.pi
-        return cls(hopper.start, end, width, base, base + hopper.head, edge)
+            base, edge, edge_height = conveyor.side_height, 0.5 * math.pi, conveyor.side_height
+        return cls(
+            hopper.start, end, width, base, base + hopper.head, edge, hopper.ledge, edge_height,
+            r_h, tube,
+        )  # fmt: skip
 
     @property
     def length(self) -> float:
         """Axial length of the opening, m."""
         return self.end - self.start
 
-    def column_volume(self, conveyor) -> float:
-        """Volume of the hopper above the housing's inside (tube surface or trough top), m3."""
-        column = self.width * (self.top if conveyor.housing == "tube" else self.top - self.base)
-        if conveyor.housing == "tube":
-            a, r = 0.5 * self.width, conveyor.housing_radius
-            column -= a * math.sqrt(max(0.0, r * r - a * a)) + r * r * math.asin(min(1.0, a / r))
-        return column * self.length
+    @property
+    def half_span(self) -> float:
+        """Distance of each side wall from the axis plane y = 0, ``width / 2 + ledge``, m."""
+        return 0.5 * self.width + self.ledge
+
+    def column_volume(self) -> float:
+        """Volume of the hopper above the housing's inside (tube surface or trough top) and
+        over the ledges, m3."""
+        if not self.tube:
+            return self.width * (self.top - self.base) * self.length
+        a, r = 0.5 * self.width, self.housing_radius
+        under = a * math.sqrt(max(0.0, r * r - a * a)) + r * r * math.asin(min(1.0, a / r))
+        ledges = 2.0 * self.ledge * (self.top - self.edge_height)
+        return (self.width * self.top - under + ledges) * self.length
 
     def contains(self, points) -> np.ndarray:
-        """Whether each (k, 3) point lies inside the column above the housing, bool (k,)."""
+        """Whether each (k, 3) point lies in the column `column_volume` measures, bool (k,)."""
         p = np.asarray(points, dtype=float).reshape(-1, 3)
-        inside = (p[:, 0] >= self.start) & (p[:, 0] <= self.end)
-        return inside & (np.abs(p[:, 1]) <= 0.5 * self.width) & (p[:, 2] <= self.top)
+        y = np.abs(p[:, 1])
+        inside = (p[:, 0] >= self.start) & (p[:, 0] <= self.end) & (p[:, 2] <= self.top)
+        if not self.tube:
+            return inside & (y <= 0.5 * self.width) & (p[:, 2] > self.base)
+        over_opening = (y <= 0.5 * self.width) & (p[:, 2] > 0.0)
+        over_opening &= np.hypot(p[:, 1], p[:, 2]) > self.housing_radius
+        over_ledge = (y > 0.5 * self.width) & (y <= self.half_span) & (p[:, 2] >= self.edge_height)
+        return inside & (over_opening | over_ledge)
 
 
 def _grid(corner, u, v, nu: int, nv: int) -> tuple[np.ndarray, np.ndarray]:
@@ -219,7 +266,13 @@ def _bottom_edge(conveyor, hop: ResolvedHopper, edge: float) -> tuple[np.ndarray
     t = t[(t > 1e-9) & (t < span - 1e-9)]
     angle = first + np.concatenate([[0.0], t, [span]])
     r = conveyor.housing_radius
-    return r * np.cos(angle), r * np.sin(angle)
+    y, z = r * np.cos(angle), r * np.sin(angle)
+    if hop.ledge > 0.0:
+        n = _divisions(hop.ledge, edge)
+        across = 0.5 * hop.width + hop.ledge * np.linspace(1.0, 0.0, n + 1)[:-1]
+        y = np.concatenate([across, y, -across[::-1]])
+        z = np.concatenate([np.full(n, hop.edge_height), z, np.full(n, hop.edge_height)])
+    return y, z
 
 
 def _end_wall(conveyor, hop: ResolvedHopper, x: float, facing: float, edge: float):
@@ -280,17 +333,20 @@ def hopper_walls(conveyor, hopper: Hopper, *, feed_end_wall: bool = True) -> tri
     hop = hopper.resolved(conveyor)
     edge = conveyor.pitch / _config.AXIAL_SEGMENTS_PER_PITCH
     n_x = _divisions(hop.length, edge)
-    if conveyor.housing == "tube":
-        side_base = conveyor.housing_radius * math.cos(hop.edge_angle)
-    else:
-        side_base = hop.base
+    side_base = hop.edge_height
     n_z = _divisions(hop.top - side_base, edge)
     ex, ez = np.array([hop.length, 0.0, 0.0]), np.array([0.0, 0.0, hop.top - side_base])
-    half = 0.5 * hop.width
+    half = hop.half_span
     # the +y wall: (x, z) grid; e_x x e_z = -e_y points into the column
     plus = _grid(np.array([hop.start, half, side_base]), ex, ez, n_x, n_z)
     minus_v, minus_f = _grid(np.array([hop.start, -half, side_base]), ex, ez, n_x, n_z)
     parts = [plus, (minus_v, minus_f[:, ::-1])]
+    if hop.ledge > 0.0:
+        # ledges from each edge out to its wall; e_x x e_y = +e_z points up into the column
+        ey = np.array([0.0, hop.ledge, 0.0])
+        n_y = _divisions(hop.ledge, edge)
+        parts.append(_grid(np.array([hop.start, 0.5 * hop.width, side_base]), ex, ey, n_x, n_y))
+        parts.append(_grid(np.array([hop.start, -half, side_base]), ex, ey, n_x, n_y))
     if feed_end_wall:
         parts.append(_end_wall(conveyor, hop, hop.start, +1.0, edge))
     parts.append(_end_wall(conveyor, hop, hop.end, -1.0, edge))

@@ -149,13 +149,16 @@ class Simulation(MeshWallsMixin):
     track_dissipation : bool
         Count the energy dissipated in the contacts (:meth:`dissipated_energy`). Off by
         default: the accounting adds about a tenth to the contact time.
+    wall_history_slots : int, optional
+        Wall contacts (plane or mesh features) one particle may have at once, >= 1 (default
+        ``config.WALL_HISTORY_SLOTS``); corners where several meshes meet need more.
 
     Raises
     ------
     ValueError
         Unknown or duplicate materials, bad interaction keys, parameters the chosen models
-        would ignore, bad gravity, dt, periodic bounds, skin_fraction, overlap_stop or
-        track_dissipation.
+        would ignore, bad gravity, dt, periodic bounds, skin_fraction, overlap_stop,
+        track_dissipation or wall_history_slots.
     """
 
     def __init__(
@@ -170,6 +173,7 @@ class Simulation(MeshWallsMixin):
         skin_fraction=None,
         overlap_stop=None,
         track_dissipation=False,
+        wall_history_slots=None,
     ):
         if overlap_stop is None:
             overlap_stop = config.OVERLAP_STOP_RATIO
@@ -257,7 +261,10 @@ class Simulation(MeshWallsMixin):
         self._nbr = np.zeros(0, dtype=np.int32)
         self._hist = np.zeros((0, _law.HIST_WIDTH))
         self._xref = z3.copy()
-        self._n_slots = config.WALL_HISTORY_SLOTS
+        slots = config.WALL_HISTORY_SLOTS if wall_history_slots is None else wall_history_slots
+        if isinstance(slots, bool) or not isinstance(slots, int | np.integer) or slots < 1:
+            raise ValueError(f"wall_history_slots must be an integer >= 1, got {slots!r}")
+        self._n_slots = int(slots)
         self._wkey = np.zeros(0, dtype=np.int64)
         self._whist = np.zeros((0, _law.HIST_WIDTH))
         # walls

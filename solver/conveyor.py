@@ -52,7 +52,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from solver import _conveyor_fill, _conveyor_measure, _fidelity, _wall_regions
+from solver import _conveyor_fill, _conveyor_inlet, _conveyor_measure, _fidelity, _wall_regions
 
 MODES = ("periodic", "full")
 
@@ -78,6 +78,10 @@ FILL_SHORTFALL_WARNING = 0.9
 #: overcome (a 1 m run at fill 1 jammed coarse, soft particles to 20 % overlap); 0.8 leaves a
 #: free surface and is near the steady fill of a flooded horizontal screw.
 FULL_MODE_INITIAL_FILL = 0.45
+
+#: Wall contacts one particle may have at once with a hopper: in a corner where a side wall,
+#: a ledge, an end wall and the tube's edge meet a coarse particle touches up to six features.
+HOPPER_WALL_HISTORY_SLOTS = 8
 
 #: Feeding steps per revolution in full mode (the inlet is topped up between them): eight keeps
 #: the inlet pitch within a few per cent of flooded at every speed.
@@ -308,6 +312,18 @@ def _check_inputs(conveyor, material, speed_rpm, fill_level, mode, fidelity, see
     return material, speed, fill, preset
 
 
+def _check_hopper(hopper, conveyor, preset) -> None:
+    """Refuse a hopper that is not a geometry.Hopper or does not fit the simulated conveyor."""
+    from geometry import Hopper
+
+    if not isinstance(hopper, Hopper):
+        raise ValueError(f"hopper must be a geometry.Hopper, got {type(hopper).__name__}")
+    hopper.resolved(conveyor)
+    if preset.max_pitches is not None:
+        simulated = min(conveyor.length, preset.max_pitches * conveyor.pitch)
+        hopper.resolved(dataclasses.replace(conveyor, length=simulated))
+
+
 def _frictionless(interactions: dict) -> dict:
     """The interaction table with sliding and rolling friction set to zero (settling)."""
     return {
@@ -375,6 +391,8 @@ def simulate_conveyor(
     feed_rate=None,
     pitches=2,
     tags=None,
+    inlet=None,
+    hopper=None,
 ) -> ConveyorResult:
     """Simulate a screw conveyor at one operating point until steady and reduce the responses.
 
@@ -405,7 +423,7 @@ def simulate_conveyor(
     progress : bool
         Progress bar on stderr (revolutions).
     feed_rate : float, optional
-        Full mode: feed the inlet at this rate, kg/s, instead of keeping it flooded.
+        Full mode, inlet "fed": feed the inlet pitch at this rate, kg/s.
     pitches : int
         Periodic mode: pitches in the periodic section (2, as seed 002).
     tags : None, int or mapping
@@ -413,6 +431,13 @@ def simulate_conveyor(
         001's hopper bands); a mapping ``name -> region`` (``solver.regions`` Box, Cylinder,
         Annulus) tags by the first region holding the start position. The time series then
         carries ``mass_flow_<tag>``.
+    inlet : {"hopper", "flooded", "fed"}, optional
+        Full mode: a hopper column over the inlet kept full to its head, the inlet pitch kept
+        full without overburden, or fed at ``feed_rate`` (:mod:`solver._conveyor_inlet`).
+        Default: "fed" with a feed_rate, else "flooded".
+    hopper : geometry.Hopper, optional
+        The hopper of inlet "hopper"; default one pitch long, the housing's width, a head of
+        ``_conveyor_inlet.DEFAULT_HEAD_DIAMETERS`` housing diameters.
 
     Returns
     -------
@@ -423,7 +448,8 @@ def simulate_conveyor(
     ValueError
         Bad input: fill_level outside (0, 1], speed <= 0, unknown material, fidelity or mode, a
         mode the geometry cannot support (full mode needs >= 3 pitches of length; a periodic
-        section must be at least two neighbour cells long).
+        section must be at least two neighbour cells long), inlet inputs that contradict each
+        other, a hopper that does not fit the conveyor.
     solver.SimulationError
         A numerical failure of the engine (with its advice).
 
@@ -441,9 +467,15 @@ def simulate_conveyor(
         conveyor, material, speed_rpm, fill_level, mode, fidelity, seed, duration, feed_rate,
         pitches, tags,
     )  # fmt: skip
+    inlet = _conveyor_inlet.check_inlet(inlet, feed_rate, hopper, mode)
+    if inlet == "hopper":
+        if hopper is None:
+            resolved = _fidelity.resolve(preset, conveyor, material, speed)
+            hopper = _conveyor_inlet.default_hopper(conveyor, resolved.parcel_diameter)
+        _check_hopper(hopper, conveyor, preset)
     run = _ConveyorRun(
         conveyor, material, speed, fill, mode, preset, int(seed), duration, feed_rate,
-        int(pitches), tags, progress,
+        int(pitches), tags, progress, inlet, hopper,
     )  # fmt: skip
     from solver import SimulationError
 
@@ -469,13 +501,14 @@ class _ConveyorRun:
     """State of one simulate_conveyor call (setup, feeding, sampling, reduction)."""
 
     def __init__(self, conveyor, material, speed, fill, mode, preset, seed, duration,
-                 feed_rate, pitches, tags, progress):  # fmt: skip
+                 feed_rate, pitches, tags, progress, inlet="flooded", hopper=None):  # fmt: skip
         from solver import Simulation
         from solver.regions import Box
 
         self.conveyor, self.material, self.speed, self.fill = conveyor, material, speed, fill
         self.mode, self.preset, self.seed, self.duration = mode, preset, seed, duration
         self.feed_rate, self.pitches, self.progress = feed_rate, pitches, progress
+        self.inlet, self.hopper = inlet, hopper
         self.rng = np.random.default_rng(seed)
         self.fid = _fidelity.resolve(preset, conveyor, material, speed)
         youngs = self.fid.youngs_modulus if self.fid.softened else None
@@ -538,6 +571,14 @@ class _ConveyorRun:
             periodic = None
             screw_mesh = meshed.screw_mesh
             housing_mesh = meshed.housing_mesh
+        self.column = None
+        if self.hopper is not None:
+            from geometry import hopper_walls, housing_with_opening
+
+            self.column = self.hopper.resolved(meshed)
+            housing_mesh = housing_with_opening(meshed, self.hopper)
+            # the feed-end plane at x = 0 closes a hopper that starts there
+            hopper_mesh = hopper_walls(meshed, self.hopper, feed_end_wall=self.column.start > 0)
         self.screw_mesh = screw_mesh
         self.regions = _wall_regions.ScrewRegions.from_mesh(screw_mesh, conveyor.pitch, self.length)
         self.region_batches = []
@@ -551,6 +592,7 @@ class _ConveyorRun:
             cohesion_model=self.eng.cohesion_model,
             skin_fraction=SKIN_FRACTION,
             overlap_stop=OVERLAP_STOP,
+            wall_history_slots=None if self.column is None else HOPPER_WALL_HISTORY_SLOTS,
         )
         wall = self.eng.wall_name
         wear = {
@@ -562,6 +604,8 @@ class _ConveyorRun:
             origin=(0.0, 0.0, 0.0), angular_velocity=self.omega, **wear,
         )  # fmt: skip
         self.housing = self.sim.add_mesh(housing_mesh, material=wall, name="housing", **wear)
+        if self.column is not None:
+            self.sim.add_mesh(hopper_mesh, material=wall, name="hopper")
         from geometry import REGIONS
 
         regions = np.asarray(screw_mesh.face_attributes["region"])
@@ -584,6 +628,12 @@ class _ConveyorRun:
             )
             self.inlet_length = conveyor.pitch
             self.inlet_target = vpp * self.bulk_density  # flooded: the inlet pitch at fill 1
+            column_target = 0.0
+            if self.column is not None:
+                column_target = self.column.column_volume() * self.bulk_density
+            self.feed = _conveyor_inlet.InletFeed(
+                self.inlet, self.inlet_target, column_target, feed_rate
+            )
             self.section_x = self.length - conveyor.pitch
             self.counter = _conveyor_measure.SectionCounter(self.section_x, len(self.tagger.names))
         else:
@@ -593,7 +643,6 @@ class _ConveyorRun:
             )
         self.inserted_mass = 0.0
         self.inserted_count = 0
-        self.feed_owed = 0.0
         self.fed_mass = 0.0
         self.samples = []
         self.max_overlap = 0.0
@@ -606,8 +655,9 @@ class _ConveyorRun:
     def _angle(self) -> float:
         return self.omega * self.sim.time
 
-    def _insert(self, count, x_range):
-        """Place up to `count` particles in x_range; returns the mass inserted."""
+    def _insert(self, count, x_range, column=False):
+        """Place up to `count` particles in x_range (in the hopper column with ``column``);
+        returns the mass inserted."""
         if count <= 0:
             return 0.0
         n = self.sim.n_particles
@@ -617,11 +667,18 @@ class _ConveyorRun:
             near = existing[:, 0] < x_range[1] + 2.5 * self.r_max
             existing, existing_r = existing[near], existing_r[near]
         period = self.length if self.mode == "periodic" else None
-        pos, phase = _conveyor_fill.place(
-            self.conveyor, int(count), self.radii, self.fractions, angle=self._angle(),
-            gravity=self.gravity, rng=self.rng, x_range=x_range, existing_positions=existing,
-            existing_radii=existing_r, period_x=period,
-        )  # fmt: skip
+        if column:
+            pos, phase = _conveyor_inlet.place_in_column(
+                self.simulated, self.column, int(count), self.radii, self.fractions,
+                angle=self._angle(), rng=self.rng, existing_positions=existing,
+                existing_radii=existing_r,
+            )  # fmt: skip
+        else:
+            pos, phase = _conveyor_fill.place(
+                self.conveyor, int(count), self.radii, self.fractions, angle=self._angle(),
+                gravity=self.gravity, rng=self.rng, x_range=x_range,
+                existing_positions=existing, existing_radii=existing_r, period_x=period,
+            )  # fmt: skip
         mass = 0.0
         for k, name in enumerate(self.phases):
             sel = phase == k
@@ -692,19 +749,25 @@ class _ConveyorRun:
                 stacklevel=4,
             )
 
+    def _in_column(self, positions) -> np.ndarray:
+        if self.column is None:
+            return np.zeros(positions.shape[0], dtype=bool)
+        return self.column.contains(positions)
+
     def _feed(self, chunk_time):
-        x_in = (0.0, self.inlet_length)
+        """Top the inlet up between two run chunks (solver._conveyor_inlet.InletFeed)."""
         pos = self.sim.positions
         masses = self.sim.masses
-        inlet_mass = float(masses[pos[:, 0] < self.inlet_length].sum())
-        room = int(math.floor((self.inlet_target - inlet_mass) / self.mean_mass))
-        if self.feed_rate is None:
-            self.fed_mass += self._insert(room, x_in)
-            return
-        self.feed_owed += self.feed_rate * chunk_time
-        count = min(room, int(math.floor(self.feed_owed / self.mean_mass)))
-        mass = self._insert(count, x_in)
-        self.feed_owed -= mass
+        column = self._in_column(pos)
+        in_pitch = (pos[:, 0] < self.inlet_length) & ~column
+        pitch_mass, column_mass = self.feed.wanted(
+            float(masses[in_pitch].sum()), float(masses[column].sum()), chunk_time
+        )
+        mass = self._insert(int(math.floor(pitch_mass / self.mean_mass)), (0.0, self.inlet_length))
+        self.feed.delivered(mass)
+        count = int(math.floor(column_mass / self.mean_mass))
+        if count > 0:
+            mass += self._insert(count, (self.column.start, self.column.end), column=True)
         self.fed_mass += mass
 
     # ------------------------------------------------------------------ sampling
@@ -727,7 +790,7 @@ class _ConveyorRun:
             "torque": drive_torque,
             "power": drive_torque * abs(self.omega),
             "kinetic_energy": sim.kinetic_energy(),
-            "holdup_mass": float(masses.sum()),
+            "holdup_mass": float(masses[~self._in_column(pos)].sum()),
             "n_particles": int(ids.size),
             "max_overlap_ratio": overlap,
             "axial_speed_ratio": axial,
@@ -974,7 +1037,11 @@ class _ConveyorRun:
                 outlet_count=sim.outlet_count(self.outlet),
                 fed_mass=self.fed_mass,
                 outlet_mass_flow=m["outlet_mass_flow"],
-                feed_deficit_mass=self.feed_owed if self.feed_rate is not None else 0.0,
+                feed_deficit_mass=self.feed.owed,
+                inlet=self.inlet,
+                hopper=None if self.column is None else dataclasses.asdict(self.column),
+                hopper_column_target_mass=self.feed.column_target,
+                hopper_column_mass=float(sim.masses[self._in_column(sim.positions)].sum()),
             )
         else:
             details["mass_flow_momentum"] = m["mass_flow_momentum"]
@@ -1000,6 +1067,8 @@ class _ConveyorRun:
             "speed_rpm": self.speed,
             "fill_level": self.fill,
             "feed_rate": self.feed_rate,
+            "inlet": self.inlet if self.mode == "full" else None,
+            "hopper": None if self.hopper is None else self.hopper.to_dict(),
             "mode": self.mode,
             "fidelity": self.preset.name,
             "seed": self.seed,

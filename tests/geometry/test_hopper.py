@@ -26,6 +26,7 @@ def _conveyor(**kw) -> ScrewConveyor:
         (dict(head=-0.1), "hopper head must be > 0, got -0.1"),
         (dict(head=0.1, length=0.0), "hopper length must be > 0, got 0"),
         (dict(head=0.1, start=-0.01), "hopper start must be >= 0 m, got -0.01"),
+        (dict(head=0.1, ledge=-0.002), "hopper ledge must be >= 0 m, got -0.002"),
     ],
 )
 def test_bad_hopper_fields_are_named(hopper, message):
@@ -50,6 +51,8 @@ def test_a_trough_hopper_spans_the_trough():
     trough = _conveyor(housing="u-trough")
     with pytest.raises(ValueError, match="must equal the U-trough's inner diameter"):
         Hopper(head=0.1, width=0.05).resolved(trough)
+    with pytest.raises(ValueError, match="hopper ledge applies only to housing 'tube'"):
+        Hopper(head=0.1, ledge=0.01).resolved(trough)
     hop = Hopper(head=0.1).resolved(trough)
     assert hop.width == pytest.approx(trough.housing_inner_diameter)
     assert hop.base == pytest.approx(trough.side_height) and hop.top == pytest.approx(
@@ -57,22 +60,28 @@ def test_a_trough_hopper_spans_the_trough():
     )
 
 
-@pytest.mark.parametrize("width", [0.03, 0.06, 0.0895])
-def test_column_volume_matches_a_monte_carlo_count(width):
-    """Points in the box over the opening, counted outside the tube and below the top."""
+@pytest.mark.parametrize(
+    ("width", "ledge"), [(0.03, 0.0), (0.06, 0.0), (0.0895, 0.0), (0.06, 0.01)]
+)
+def test_column_volume_matches_a_monte_carlo_count(width, ledge):
+    """Points in the box round the column, counted outside the tube (and above the ledges'
+    height beside the opening) and below the top, against the analytic volume."""
     conveyor = _conveyor()
-    hop = Hopper(head=0.08, width=width).resolved(conveyor)
+    hop = Hopper(head=0.08, width=width, ledge=ledge).resolved(conveyor)
     rng = np.random.default_rng(1)
     n = 400_000
-    lo = np.array([hop.start, -0.5 * width, 0.0])
-    hi = np.array([hop.end, 0.5 * width, hop.top])
+    lo = np.array([hop.start, -hop.half_span, 0.0])
+    hi = np.array([hop.end, hop.half_span, hop.top])
     p = lo + rng.random((n, 3)) * (hi - lo)
-    outside_tube = np.hypot(p[:, 1], p[:, 2]) > conveyor.housing_radius
-    inside = outside_tube & hop.contains(p)
+    beside = np.abs(p[:, 1]) > 0.5 * width
+    over_housing = np.where(
+        beside, p[:, 2] >= hop.edge_height, np.hypot(p[:, 1], p[:, 2]) > conveyor.housing_radius
+    )
+    assert (hop.contains(p) == over_housing).all()
     box = float(np.prod(hi - lo))
-    estimate = box * inside.mean()
-    stderr = box * math.sqrt(inside.mean() * (1 - inside.mean()) / n)
-    assert abs(hop.column_volume(conveyor) - estimate) < 4 * stderr
+    share = over_housing.mean()
+    estimate, stderr = box * share, box * math.sqrt(share * (1 - share) / n)
+    assert abs(hop.column_volume() - estimate) < 4 * stderr
 
 
 @pytest.mark.parametrize(
@@ -81,6 +90,8 @@ def test_column_volume_matches_a_monte_carlo_count(width):
         Hopper(head=0.1, width=0.06),
         Hopper(head=0.1),
         Hopper(head=0.05, start=0.01, length=0.1, width=0.031),
+        Hopper(head=0.1, ledge=0.011),
+        Hopper(head=0.1, width=0.05, ledge=0.004),
     ],
 )
 def test_hopper_and_opened_housing_meet_without_gaps(hopper):
@@ -132,15 +143,20 @@ def test_opening_removes_exactly_the_arc_over_the_hopper():
     assert not over.any()
 
 
-def test_normals_point_into_the_material():
+@pytest.mark.parametrize("ledge", [0.0, 0.01])
+def test_normals_point_into_the_material(ledge):
     conveyor = _conveyor()
-    hopper = Hopper(head=0.1, width=0.06)
+    hopper = Hopper(head=0.1, width=0.06, ledge=ledge)
     hop = hopper.resolved(conveyor)
     walls = hopper_walls(conveyor, hopper)
+    normals, centres = walls.face_normals, walls.triangles_center
+    flat = np.isclose(normals[:, 2], 1.0)  # the ledges, facing up
+    assert flat.any() == (ledge > 0)
+    assert np.allclose(centres[flat, 2], hop.edge_height)
     centre = np.array([0.5 * (hop.start + hop.end), 0.0, 0.5 * (hop.base + hop.top)])
-    towards = centre - walls.triangles_center
-    towards[:, 2] = 0.0  # every wall is vertical
-    assert (np.einsum("ij,ij->i", walls.face_normals, towards) > 0).all()
+    towards = centre - centres[~flat]
+    towards[:, 2] = 0.0  # the walls are vertical
+    assert (np.einsum("ij,ij->i", normals[~flat], towards) > 0).all()
     opened = housing_with_opening(conveyor, hopper)
     radial = opened.triangles_center.copy()
     radial[:, 0] = 0.0
