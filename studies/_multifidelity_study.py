@@ -159,7 +159,7 @@ def select_high(spec: StudySpec, plan: StudyPlan, low: pd.DataFrame) -> HighSele
     ------
     ValueError
         When fewer low points finished with the selection response than the high stage needs,
-        or the centre point is not among them.
+        or no centre run is among them.
     """
     import surrogate
 
@@ -181,6 +181,11 @@ def select_high(spec: StudySpec, plan: StudyPlan, low: pd.DataFrame) -> HighSele
         )
     names = [f.name for f in spec.factors]
     coded = np.array([[by_index[i].coded[name] for name in names] for i in indices], dtype=float)
+    if not np.any(np.all(np.abs(coded) < 1e-9, axis=1)):
+        raise ValueError(
+            f"the high points must include the centre point, got no finished centre run with "
+            f"{response} at the low level ({mf.low}); run the study again to retry it"
+        )
     values = done[response].to_numpy(dtype=float)
     try:
         chosen = surrogate.select_high_points(coded, values, n, seed=spec.seed)

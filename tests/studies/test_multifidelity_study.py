@@ -355,3 +355,22 @@ def test_a_third_run_of_a_finished_study_runs_nothing(tmp_path, monkeypatch):
     assert pool.submitted == [] and outcome.done == 11 + N_HIGH
     assert math.isfinite(outcome.analysis.fidelity.corrected["shear_intensity"].model.rho_)
     assert isinstance(outcome.analysis.fidelity.high_data, pd.DataFrame)
+
+
+def test_no_high_point_runs_when_the_low_centre_failed(tmp_path, monkeypatch):
+    def centre_fails(inputs):
+        c1, c2 = coded(inputs["operating"]["speed_rpm"], inputs["geometry"]["clearance"])
+        if inputs["fidelity"] == LOW and abs(c1) < 1e-9 and abs(c2) < 1e-9:
+            raise RuntimeError("solver diverged")
+        return two_level_point(inputs)
+
+    pool = InlinePool()
+    with pytest.raises(ValueError) as caught:
+        run_study(parse_spec(RESUME_SPEC), tmp_path, pool, evaluate=centre_fails, progress=False)
+    assert str(caught.value) == (
+        "the high points must include the centre point, got no finished centre run with "
+        f"mass_flow_tph at the low level ({LOW}); run the study again to retry it"
+    )
+    assert {t["fidelity"] for t in pool.submitted} == {LOW}
+    with RunStore(tmp_path, readonly=True) as store:
+        assert store.meta(SELECTION_META) is None and not len(store.points_frame("high"))
