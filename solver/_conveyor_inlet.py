@@ -136,17 +136,25 @@ class InletFeed:
         Mass of the full hopper column at the bulk density (0 without a hopper).
     feed_rate : float or None
         kg/s for "fed".
+    refill : bool
+        "hopper": top up at every call (True), or only at the first (a draw-down).
     """
 
-    def __init__(self, inlet: str, pitch_target: float, column_target: float, feed_rate):
+    def __init__(self, inlet: str, pitch_target: float, column_target: float, feed_rate,
+                 *, refill: bool = True):  # fmt: skip
         self.inlet = inlet
         self.pitch_target = pitch_target
         self.column_target = column_target
         self.feed_rate = feed_rate
+        self.refill = refill
         self.owed = 0.0
+        self.calls = 0
 
     def wanted(self, pitch_mass: float, column_mass: float, chunk_time: float):
         """(mass for the inlet pitch, mass for the column) to insert now, kg (>= 0 each)."""
+        self.calls += 1
+        if self.inlet == "hopper" and not self.refill and self.calls > 1:
+            return 0.0, 0.0
         pitch = max(0.0, self.pitch_target - pitch_mass)
         if self.inlet == "fed":
             self.owed += self.feed_rate * chunk_time

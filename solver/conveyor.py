@@ -393,6 +393,7 @@ def simulate_conveyor(
     tags=None,
     inlet=None,
     hopper=None,
+    hopper_refill=True,
 ) -> ConveyorResult:
     """Simulate a screw conveyor at one operating point until steady and reduce the responses.
 
@@ -437,7 +438,11 @@ def simulate_conveyor(
         Default: "fed" with a feed_rate, else "flooded".
     hopper : geometry.Hopper, optional
         The hopper of inlet "hopper"; default one pitch long, the housing's width, a head of
-        ``_conveyor_inlet.DEFAULT_HEAD_DIAMETERS`` housing diameters.
+        ``_conveyor_inlet.DEFAULT_HEAD_DIAMETERS`` housing diameters and the ledge
+        ``_conveyor_inlet.default_ledge`` for the run's parcels.
+    hopper_refill : bool
+        Inlet "hopper": keep the column topped up (True), or fill it once and let it empty (a
+        draw-down, as seed 001; give ``duration``, the run is transient).
 
     Returns
     -------
@@ -475,7 +480,7 @@ def simulate_conveyor(
         _check_hopper(hopper, conveyor, preset)
     run = _ConveyorRun(
         conveyor, material, speed, fill, mode, preset, int(seed), duration, feed_rate,
-        int(pitches), tags, progress, inlet, hopper,
+        int(pitches), tags, progress, inlet, hopper, bool(hopper_refill),
     )  # fmt: skip
     from solver import SimulationError
 
@@ -501,7 +506,8 @@ class _ConveyorRun:
     """State of one simulate_conveyor call (setup, feeding, sampling, reduction)."""
 
     def __init__(self, conveyor, material, speed, fill, mode, preset, seed, duration,
-                 feed_rate, pitches, tags, progress, inlet="flooded", hopper=None):  # fmt: skip
+                 feed_rate, pitches, tags, progress, inlet="flooded", hopper=None,
+                 refill=True):  # fmt: skip
         from solver import Simulation
         from solver.regions import Box
 
@@ -632,7 +638,7 @@ class _ConveyorRun:
             if self.column is not None:
                 column_target = self.column.column_volume() * self.bulk_density
             self.feed = _conveyor_inlet.InletFeed(
-                self.inlet, self.inlet_target, column_target, feed_rate
+                self.inlet, self.inlet_target, column_target, feed_rate, refill=refill
             )
             self.section_x = self.length - conveyor.pitch
             self.counter = _conveyor_measure.SectionCounter(self.section_x, len(self.tagger.names))
@@ -1069,6 +1075,7 @@ class _ConveyorRun:
             "feed_rate": self.feed_rate,
             "inlet": self.inlet if self.mode == "full" else None,
             "hopper": None if self.hopper is None else self.hopper.to_dict(),
+            "hopper_refill": self.feed.refill if self.hopper is not None else None,
             "mode": self.mode,
             "fidelity": self.preset.name,
             "seed": self.seed,

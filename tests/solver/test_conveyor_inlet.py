@@ -96,6 +96,9 @@ def test_inlet_feed_books_what_each_inlet_wants():
     fed.delivered(0.3)
     assert fed.wanted(1.9, 0.0, 0.05) == (pytest.approx(0.1), 0.0)  # capped by the room
     assert fed.owed == pytest.approx(0.7)
+    drawdown = _conveyor_inlet.InletFeed("hopper", 2.0, 5.0, None, refill=False)
+    assert drawdown.wanted(0.0, 0.0, 0.01) == (pytest.approx(2.0), pytest.approx(5.0))
+    assert drawdown.wanted(0.0, 0.0, 0.01) == (0.0, 0.0)  # filled once, then it empties
 
 
 @pytest.fixture(scope="module")
@@ -130,3 +133,23 @@ def test_hopper_column_stays_full_and_loads_the_screw(hopper_and_flooded):
     assert hopper.torque > 1.5 * flooded.torque
     assert hopper.mass_flow > flooded.mass_flow
     assert math.isfinite(hopper.fill_fraction) and 0.3 < hopper.fill_fraction <= 1.0
+
+
+def test_hopper_draw_down_empties_the_column_it_filled_once():
+    """Insertion off after the first fill (seed 001's draw-down): nothing more is inserted, the
+    column's mass falls as the screw draws from it, and mass is still conserved."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        result = simulate_conveyor(
+            _conveyor(), "alumina-abrasive", speed_rpm=200, mode="full", fidelity="smoke",
+            inlet="hopper", hopper_refill=False, seed=0, duration=0.9, tags=3,
+        )  # fmt: skip
+    d = result.details
+    series = result.timeseries
+    inserted = series["inserted_mass"].to_numpy()
+    # the one top-up comes with the first feed chunk; nothing is inserted after it
+    assert inserted[-1] > inserted[0] and (inserted[1:] == d["inserted_mass"]).all()
+    assert d["hopper_column_mass"] < 0.8 * d["hopper_column_target_mass"]
+    assert abs(d["inserted_mass"] - d["domain_mass"] - d["outlet_mass"]) < 1e-12 * inserted[-1]
+    assert result.inputs["hopper_refill"] is False
+    assert {f"mass_flow_{name}" for name in d["tags"]} <= set(series.columns)
