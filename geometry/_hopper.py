@@ -49,20 +49,22 @@ class Hopper:
         takes exactly its inner diameter); None: the housing's inner diameter.
     start : float
         x of the opening's feed-end edge, >= 0 and inside the inlet pitch (< pitch).
-    ledge : float
+    ledge : float or None
         Tube only: horizontal ledge, >= 0, at the height of the opening's edges between each
         edge and its side wall, which then stands at ``|y| = width / 2 + ledge``. A side wall
         at the edge itself makes a gap with the turning flight rim that narrows to the clearance
         at the edge; particles larger than the clearance are wedged into it (the descending
         rim drags them down). A ledge at least one particle diameter (plus its margin) wider
-        than that gap leaves no place where a particle touches both rim and wall.
+        than that gap leaves no place where a particle touches both rim and wall. None: chosen
+        by whoever knows the particle size (a simulation: `solver._conveyor_inlet.
+        default_ledge`); the geometry alone takes 0.
     """
 
     head: float
     length: float | None = None
     width: float | None = None
     start: float = 0.0
-    ledge: float = 0.0
+    ledge: float | None = 0.0
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "head", positive("hopper head", self.head))
@@ -74,10 +76,11 @@ class Hopper:
         if start < 0.0:
             raise ValueError(f"hopper start must be >= 0 m, got {start:g}")
         object.__setattr__(self, "start", start)
-        ledge = finite("hopper ledge", self.ledge)
-        if ledge < 0.0:
-            raise ValueError(f"hopper ledge must be >= 0 m, got {ledge:g}")
-        object.__setattr__(self, "ledge", ledge)
+        if self.ledge is not None:
+            ledge = finite("hopper ledge", self.ledge)
+            if ledge < 0.0:
+                raise ValueError(f"hopper ledge must be >= 0 m, got {ledge:g}")
+            object.__setattr__(self, "ledge", ledge)
 
     def to_dict(self) -> dict:
         """The fields as a plain dict."""
@@ -162,10 +165,11 @@ class ResolvedHopper:
             )
         r_h = conveyor.housing_radius
         tube = conveyor.housing == "tube"
-        if not tube and hopper.ledge > 0.0:
+        ledge = 0.0 if hopper.ledge is None else hopper.ledge
+        if not tube and ledge > 0.0:
             raise ValueError(
                 f"hopper ledge applies only to housing 'tube' (a U-trough's sides are its "
-                f"walls), got {hopper.ledge:g} with housing {conveyor.housing!r}"
+                f"walls), got {ledge:g} with housing {conveyor.housing!r}"
             )
         if tube:
             base, edge = r_h, math.asin(min(1.0, 0.5 * width / r_h))
@@ -173,7 +177,7 @@ class ResolvedHopper:
         else:
             base, edge, edge_height = conveyor.side_height, 0.5 * math.pi, conveyor.side_height
         return cls(
-            hopper.start, end, width, base, base + hopper.head, edge, hopper.ledge, edge_height,
+            hopper.start, end, width, base, base + hopper.head, edge, ledge, edge_height,
             r_h, tube,
         )  # fmt: skip
 

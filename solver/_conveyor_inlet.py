@@ -41,16 +41,21 @@ def default_ledge(conveyor, parcel_diameter: float) -> float:
     return max(0.0, (1.0 + LEDGE_MARGIN) * parcel_diameter - conveyor.clearance)
 
 
-def default_hopper(conveyor, parcel_diameter: float):
-    """The hopper a full-mode run uses when none is given: one pitch long, open across the
-    housing's width, ``DEFAULT_HEAD_DIAMETERS`` housing diameters of head, and the ledge
+def run_hopper(hopper, conveyor, parcel_diameter: float):
+    """The hopper a run uses: ``hopper`` (default: one pitch long, open across the housing's
+    width, ``DEFAULT_HEAD_DIAMETERS`` housing diameters of head) with its ledge, if None, set to
     `default_ledge` for the run's largest parcel diameter, m."""
+    import dataclasses
+
     from geometry import Hopper
 
-    return Hopper(
-        head=DEFAULT_HEAD_DIAMETERS * conveyor.housing_inner_diameter,
-        ledge=default_ledge(conveyor, parcel_diameter),
-    )
+    if hopper is None:
+        hopper = Hopper(head=DEFAULT_HEAD_DIAMETERS * conveyor.housing_inner_diameter, ledge=None)
+    if not isinstance(hopper, Hopper):
+        raise ValueError(f"hopper must be a geometry.Hopper, got {type(hopper).__name__}")
+    if hopper.ledge is None:
+        hopper = dataclasses.replace(hopper, ledge=default_ledge(conveyor, parcel_diameter))
+    return hopper
 
 
 def check_inlet(inlet, feed_rate, hopper, mode: str) -> str:

@@ -50,7 +50,8 @@ def check_simulation(conveyor, material, operating: Mapping, *, mode: str, fidel
         The bulk material, or a library name.
     operating : mapping
         ``speed_rpm`` (rev/min) and optionally ``fill_level`` (fraction of the free volume),
-        ``feed_rate`` (kg/s) and ``duration`` (s), as `simulate_conveyor` takes them.
+        ``feed_rate`` (kg/s), ``duration`` (s), ``inlet`` and ``hopper`` (geometry.Hopper), as
+        `simulate_conveyor` takes them.
     mode : {"periodic", "full"}
     fidelity : str or solver._fidelity.Fidelity
         Preset name, or a derived preset.
@@ -65,10 +66,10 @@ def check_simulation(conveyor, material, operating: Mapping, *, mode: str, fidel
         Naming the field, the rule and the value.
     """
     # the solver's own input checks (one set of rules, the one simulate_conveyor applies)
-    from solver.conveyor import _check_inputs
+    from solver.conveyor import _check_inputs, check_inlet_inputs
 
     check_clearance(conveyor)
-    _check_inputs(
+    material, speed, _, preset = _check_inputs(
         conveyor,
         material,
         operating.get("speed_rpm"),
@@ -81,3 +82,7 @@ def check_simulation(conveyor, material, operating: Mapping, *, mode: str, fidel
         pitches,
         None,
     )
+    check_inlet_inputs(
+        conveyor, material, speed, preset, mode, operating.get("feed_rate"),
+        operating.get("inlet"), operating.get("hopper"),
+    )  # fmt: skip

@@ -52,6 +52,15 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--feed-rate", default=None, metavar="KG_S", help="full mode: feed rate (default flooded)"
     )
+    parser.add_argument(
+        "--inlet", default=None, choices=("hopper", "flooded", "fed"),
+        help="full mode: hopper column over the inlet, flooded inlet pitch, or fed at --feed-rate "
+        "(default: fed with --feed-rate, else flooded)",
+    )  # fmt: skip
+    parser.add_argument(
+        "--hopper-head", default=None, metavar="LEN",
+        help=f"inlet hopper: head above the housing, {length} (default 2 housing diameters)",
+    )  # fmt: skip
     parser.add_argument("--mode", default="periodic", choices=_MODES, help="periodic or full")
     parser.add_argument("--fidelity", default="quick", choices=_FIDELITIES, help="preset (quick)")
     parser.add_argument("--seed", default="0", metavar="N", help="packing seed (0)")
@@ -114,6 +123,17 @@ def _inputs(args):
         options["feed_rate"] = parse_number(args.feed_rate, field="feed_rate")
     if args.duration is not None:
         options["duration"] = parse_number(args.duration, field="duration")
+    if args.inlet is not None:
+        options["inlet"] = args.inlet
+    if args.hopper_head is not None:
+        if args.inlet != "hopper":
+            raise ValueError(
+                f"hopper_head applies only to --inlet hopper, got inlet {args.inlet or 'default'!r}"
+            )
+        from geometry import Hopper
+
+        head = parse_length(args.hopper_head, field="hopper_head", require_unit=True)
+        options["hopper"] = Hopper(head=head, ledge=None)
     return conveyor, options
 
 
@@ -134,6 +154,21 @@ def _pm(value, error, fmt):
     if error is None or error != error:  # NaN
         return f"{value:{fmt}}"
     return f"{value:{fmt}} +- {error:{fmt}}"
+
+
+def _inlet_rows(details) -> list[str]:
+    """A full-mode run's inlet line (the hopper's head, ledge and column mass)."""
+    inlet = details.get("inlet")
+    if inlet is None:
+        return []
+    if details.get("hopper") is None:
+        return [f"  inlet                 {inlet}"]
+    hop = details["hopper"]
+    return [
+        f"  inlet                 hopper, head {1e3 * (hop['top'] - hop['base']):.4g} mm, ledge "
+        f"{1e3 * hop['ledge']:.3g} mm, column {details['hopper_column_mass']:.4g} of "
+        f"{details['hopper_column_target_mass']:.4g} kg at bulk density"
+    ]
 
 
 def format_result(result) -> str:
@@ -158,6 +193,7 @@ def format_result(result) -> str:
         f"  shear intensity       {shear} W/m2 (flight)",
         f"  wear rate (Archard)   {_pm(result.wear_rate, result.wear_rate_stderr, '.4g')} m3/s",
         f"  fill fraction         {result.fill_fraction:.4f}",
+        *_inlet_rows(d),
         f"  bed axial speed       "
         f"{_pm(d['axial_speed_ratio'], d['axial_speed_ratio_stderr'], '.3f')} of p n",
         f"  bed co-rotation       "

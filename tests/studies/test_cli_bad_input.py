@@ -210,6 +210,14 @@ def test_geometry_out_that_is_a_file(tmp_path, capsys):
          "screw_diameter must carry a length unit (77.5mm or 77.5m), got '77.5'"),
         (["--speed-rpm", "-100"], "speed_rpm must be > 0, got -100.0"),
         (["--material", "sand"], "material must be one of"),
+        (["--hopper-head", "90mm"],
+         "hopper_head applies only to --inlet hopper, got inlet 'default'"),
+        (["--mode", "full", "--length", "1m", "--inlet", "hopper", "--feed-rate", "0.5"],
+         "feed_rate must not be given with inlet 'hopper' (the hopper sets the feed), got "
+         "feed_rate 0.5"),
+        (["--mode", "full", "--length", "1m", "--inlet", "hopper", "--hopper-head", "0mm"],
+         "hopper head must be > 0, got 0"),
+        (["--inlet", "hopper"], "inlet and hopper apply only to mode 'full', got mode 'periodic'"),
     ],
 )  # fmt: skip
 def test_simulate_refuses_before_simulating(capsys, change, message):
