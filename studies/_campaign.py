@@ -36,6 +36,7 @@ from typing import TYPE_CHECKING
 
 from studies._analysis import StudyAnalysis, analyse
 from studies._hashing import content_key
+from studies._multifidelity_analysis import corrected_export_refusal
 from studies._multifidelity_study import (
     HIGH_ROLE,
     high_spec,
@@ -423,19 +424,6 @@ def analysis_source_digest() -> str:
 
 #: The file that says why a multi-fidelity study's surrogates directory holds no model.
 NOT_EXPORTED_FILENAME = "NOT-EXPORTED.txt"
-
-
-def corrected_export_refusal(analysis: StudyAnalysis) -> str:
-    """Why a multi-fidelity study's corrected models are not exported (one paragraph)."""
-    names = ", ".join(analysis.fidelity.corrected)
-    return (
-        f"Not exported: {names}. The answer of this study is each response's corrected model "
-        f"(high = rho * low + delta, {analysis.fidelity.high} over {analysis.fidelity.low}), "
-        "and the model files and code generators hold one fitted surrogate refitted from its "
-        "own stored runs on load, which a corrected model is not. Exporting the low-level "
-        "models instead would hand a controller the low-fidelity answer as if it were the "
-        "corrected one."
-    )
 
 
 def export_surrogates(analysis: StudyAnalysis, directory: Path) -> list[Path]:

@@ -13,7 +13,11 @@ from pathlib import Path
 import pandas as pd
 
 from studies._html import HtmlDocument
-from studies._multifidelity_analysis import conclusions
+from studies._multifidelity_analysis import (
+    SETTING_CHANGE_CODED,
+    conclusions,
+    corrected_export_refusal,
+)
 from studies._multifidelity_study import level_costs
 from studies._report import _label, _units
 from studies._spec import StudySpec
@@ -47,8 +51,6 @@ def fidelity_section(
     """The "Fidelity" section: levels and costs, the high-point selection, low against high
     at the shared points per response, main-effect signs, the conclusions that change, and
     why no surrogate is exported."""
-    from studies._campaign import corrected_export_refusal
-
     mf = spec.multifidelity
     fid = analysis.fidelity
     units = _units(spec)
@@ -252,10 +254,10 @@ def _conclusions(doc: HtmlDocument, spec: StudySpec, analysis, units: dict) -> N
         caption="Conclusions of the low-only analysis beside the corrected one. Rules: a "
         "main-effect sign changes when the signs from the 95% intervals differ (0: interval "
         "includes 0); a verdict when its words differ; an optimum setting when the two optima "
-        "differ by more than 0.1 coded units; a predicted value when the corrected model's "
-        "mean at the low-only optimum lies outside the low model's prediction interval there; "
-        "the desirability when the low-only optimum misses a goal on the corrected models or "
-        "the optima differ in feasibility",
+        f"differ by more than {SETTING_CHANGE_CODED:g} coded units; a predicted value when the "
+        "corrected model's mean at the low-only optimum lies outside the low model's "
+        "prediction interval there; the desirability when the low-only optimum misses a goal on "
+        "the corrected models or the optima differ in feasibility",
         status_column="status",
     )
 

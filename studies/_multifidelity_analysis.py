@@ -380,3 +380,16 @@ def conclusions(spec: StudySpec, analysis) -> pd.DataFrame:
 
 _CONCLUSION_COLUMNS = ["conclusion", "response", "item", "low only", "corrected", "changes",
                        "status"]  # fmt: skip
+
+
+def corrected_export_refusal(analysis) -> str:
+    """Why a multi-fidelity study's corrected models are not exported (one paragraph)."""
+    names = ", ".join(analysis.fidelity.corrected)
+    return (
+        f"Not exported: {names}. The answer of this study is each response's corrected model "
+        f"(high = rho * low + delta, {analysis.fidelity.high} over {analysis.fidelity.low}), "
+        "and the model files and code generators hold one fitted surrogate refitted from its "
+        "own stored runs on load, which a corrected model is not. Exporting the low-level "
+        "models instead would hand a controller the low-fidelity answer as if it were the "
+        "corrected one."
+    )
