@@ -312,16 +312,23 @@ def _check_inputs(conveyor, material, speed_rpm, fill_level, mode, fidelity, see
     return material, speed, fill, preset
 
 
-def _check_hopper(hopper, conveyor, preset) -> None:
-    """Refuse a hopper that is not a geometry.Hopper or does not fit the simulated conveyor."""
-    from geometry import Hopper
+def check_inlet_inputs(conveyor, material, speed, preset, mode, feed_rate, inlet, hopper):
+    """The inlet name and the hopper a run uses (None unless inlet "hopper"), checked: inlet
+    inputs that contradict each other, a hopper that does not fit the simulated conveyor.
 
-    if not isinstance(hopper, Hopper):
-        raise ValueError(f"hopper must be a geometry.Hopper, got {type(hopper).__name__}")
+    ``material``, ``speed`` (rev/min) and ``preset`` are those `_check_inputs` returns; they
+    fix the parcel size a hopper's default ledge is set for.
+    """
+    inlet = _conveyor_inlet.check_inlet(inlet, feed_rate, hopper, mode)
+    if inlet != "hopper":
+        return inlet, None
+    parcel = _fidelity.resolve(preset, conveyor, material, speed).parcel_diameter
+    hopper = _conveyor_inlet.run_hopper(hopper, conveyor, parcel)
     hopper.resolved(conveyor)
     if preset.max_pitches is not None:
         simulated = min(conveyor.length, preset.max_pitches * conveyor.pitch)
         hopper.resolved(dataclasses.replace(conveyor, length=simulated))
+    return inlet, hopper
 
 
 def _frictionless(interactions: dict) -> dict:
@@ -472,12 +479,9 @@ def simulate_conveyor(
         conveyor, material, speed_rpm, fill_level, mode, fidelity, seed, duration, feed_rate,
         pitches, tags,
     )  # fmt: skip
-    inlet = _conveyor_inlet.check_inlet(inlet, feed_rate, hopper, mode)
-    if inlet == "hopper":
-        if hopper is None:
-            resolved = _fidelity.resolve(preset, conveyor, material, speed)
-            hopper = _conveyor_inlet.default_hopper(conveyor, resolved.parcel_diameter)
-        _check_hopper(hopper, conveyor, preset)
+    inlet, hopper = check_inlet_inputs(
+        conveyor, material, speed, preset, mode, feed_rate, inlet, hopper
+    )
     run = _ConveyorRun(
         conveyor, material, speed, fill, mode, preset, int(seed), duration, feed_rate,
         int(pitches), tags, progress, inlet, hopper, bool(hopper_refill),

@@ -52,10 +52,11 @@ from studies._spec import (
     _material,
     _operating,
     _string,
+    inlet_table,
 )
 from studies._units import parse_length
 
-_TOP_KEYS = {"name", "description", "mode", "seed", "geometry", "material", "operating",
+_TOP_KEYS = {"name", "description", "mode", "seed", "geometry", "material", "operating", "inlet",
              "responses", "convergence"}  # fmt: skip
 
 #: Role of the convergence runs in the store.
@@ -100,6 +101,7 @@ class ConvergenceSpec:
     levels: tuple[Level, ...]
     replicates: int
     text: str = field(repr=False, default="")
+    inlet: Mapping | None = None
 
     def as_study(self) -> StudySpec:
         """The point as a factor-less study (for the shared point-input builder)."""
@@ -107,7 +109,7 @@ class ConvergenceSpec:
             name=self.name, description=self.description, fidelity=self.levels[0].preset,
             mode=self.mode, seed=self.seed, replicates=0, geometry=self.geometry,
             material=self.material, operating=self.operating, factors=(), design={},
-            responses=(), goals=(), confirmation=False, text=self.text,
+            responses=(), goals=(), confirmation=False, text=self.text, inlet=self.inlet,
         )  # fmt: skip
 
 
@@ -138,10 +140,11 @@ def parse_convergence_spec(text: str, *, source: str = "<spec>") -> ConvergenceS
     _check_keys("convergence", conv, {"levels", "base", "replicates"}, required=("levels",))
     base = _check_choice("convergence.base", conv.get("base", "fine"), FIDELITIES)
     levels = _levels(conv["levels"], base)
+    mode = _check_choice("mode", raw.get("mode", "periodic"), MODES)
     return ConvergenceSpec(
         name=_string("name", raw["name"]),
         description=_string("description", raw.get("description", "")),
-        mode=_check_choice("mode", raw.get("mode", "periodic"), MODES),
+        mode=mode,
         seed=_integer("seed", raw.get("seed", 0), minimum=0),
         geometry=_geometry(raw["geometry"]),
         material=_material(raw["material"]),
@@ -150,6 +153,7 @@ def parse_convergence_spec(text: str, *, source: str = "<spec>") -> ConvergenceS
         levels=levels,
         replicates=_integer("convergence.replicates", conv.get("replicates", 1), minimum=1),
         text=text,
+        inlet=inlet_table(raw.get("inlet"), mode),
     )
 
 

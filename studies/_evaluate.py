@@ -50,6 +50,20 @@ def point_fidelity(value):
     return value
 
 
+def inlet_options(inputs: Mapping) -> dict:
+    """A point's ``inlet`` and ``hopper`` arguments of `solver.simulate_conveyor` (none for a
+    point without an ``inlet``: periodic mode). A hopper's ledge is left to the run."""
+    inlet = inputs.get("inlet")
+    if inlet is None:
+        return {}
+    hopper = None
+    if inlet["kind"] == "hopper" and inlet.get("head") is not None:
+        from geometry import Hopper
+
+        hopper = Hopper(head=float(inlet["head"]), ledge=None)
+    return {"inlet": inlet["kind"], "hopper": hopper}
+
+
 def simulate_point(inputs: Mapping) -> PointOutcome:
     """Simulate one point and return its responses (value, standard error) and full record."""
     import warnings
@@ -81,6 +95,7 @@ def simulate_point(inputs: Mapping) -> PointOutcome:
                 fidelity=point_fidelity(inputs["fidelity"]),
                 seed=int(inputs["seed"]),
                 **operating,
+                **inlet_options(inputs),
             )
     finally:
         numba.set_num_threads(previous)

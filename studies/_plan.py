@@ -160,7 +160,7 @@ def point_inputs(spec: StudySpec, natural: Mapping[str, float], seed: int) -> di
             material[factor.target] = value
         else:
             material["overrides"][factor.target] = value
-    return {
+    inputs = {
         "geometry": geometry,
         "material": material,
         "operating": operating,
@@ -170,6 +170,9 @@ def point_inputs(spec: StudySpec, natural: Mapping[str, float], seed: int) -> di
         "numba_threads": POINT_THREADS,
         "solver_version": solver_version(),
     }
+    if spec.inlet is not None:
+        inputs["inlet"] = dict(spec.inlet)
+    return inputs
 
 
 def check_point(inputs: Mapping, where: str) -> None:
@@ -193,7 +196,7 @@ def check_point(inputs: Mapping, where: str) -> None:
     """
     from geometry import ScrewConveyor
     from studies._checks import check_simulation
-    from studies._evaluate import build_material
+    from studies._evaluate import build_material, inlet_options
 
     fidelity = inputs["fidelity"]
     try:
@@ -206,7 +209,7 @@ def check_point(inputs: Mapping, where: str) -> None:
         check_simulation(
             conveyor,
             material,
-            inputs["operating"],
+            {**inputs["operating"], **inlet_options(inputs)},
             mode=inputs["mode"],
             fidelity=fidelity,
             seed=inputs["seed"],

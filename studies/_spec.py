@@ -84,6 +84,8 @@ MODES = ("periodic", "full")
 FIDELITIES = ("smoke", "quick", "fine", "paper")
 SURROGATES = ("linear", "interaction", "quadratic", "cubic", "gp", "rbf", "power-law")
 GOAL_KINDS = ("max", "min", "target", "range")
+#: inlets of a full-mode study (solver.simulate_conveyor's `inlet`; "fed" needs a feed rate)
+INLETS = ("hopper", "flooded")
 #: correction models of a multi-fidelity study (surrogate.MultiFidelity's `delta`)
 DELTAS = ("linear", "gp", "auto")
 
@@ -103,6 +105,7 @@ _TOP_KEYS = {
     "goals",
     "confirmation",
     "multifidelity",
+    "inlet",
 }
 
 
@@ -209,6 +212,7 @@ class StudySpec:
     confirmation: bool
     text: str = field(repr=False, default="")
     multifidelity: MultiFidelitySpec | None = None
+    inlet: Mapping[str, Any] | None = None
 
     @property
     def spec_hash(self) -> str:
@@ -311,10 +315,36 @@ def parse_spec(text: str, *, source: str = "<spec>") -> StudySpec:
         confirmation=confirmation,
         text=text,
         multifidelity=multifidelity,
+        inlet=inlet_table(raw.get("inlet"), mode),
     )
 
 
 # -- sections ------------------------------------------------------------------------------
+
+
+def inlet_table(table, mode: str) -> dict | None:
+    """The ``[inlet]`` of a full-mode spec: ``kind`` "hopper" (the default: a hopper column
+    over the inlet pitch kept full, solver._conveyor_inlet) or "flooded" (the inlet pitch kept
+    full without overburden), and for a hopper its ``head`` (a length above the housing; default
+    two housing diameters). None in periodic mode, which has no inlet.
+
+    Raises
+    ------
+    SpecError
+        An [inlet] in periodic mode, an unknown key or kind, a head for a flooded inlet.
+    """
+    if mode != "full":
+        if table is not None:
+            raise SpecError(f"inlet applies only to mode 'full', got mode {mode!r}")
+        return None
+    table = {} if table is None else table
+    _check_table("inlet", table)
+    _check_keys("inlet", table, {"kind", "head"})
+    kind = _check_choice("inlet.kind", table.get("kind", "hopper"), INLETS)
+    if "head" in table and kind != "hopper":
+        raise SpecError(f"inlet.head applies only to inlet.kind 'hopper', got kind {kind!r}")
+    head = _length("inlet.head", table["head"]) if "head" in table else None
+    return {"kind": kind, "head": head}
 
 
 def _geometry(table) -> dict:
