@@ -93,6 +93,11 @@ def test_bad_inlets_are_refused(mode, extra, message):
         _spec(mode=mode, extra=extra)
 
 
-def test_bundled_full_mode_studies_use_the_hopper():
-    for name in ("horizontal-ccd", "horizontal-ccd-mf", "inclined-speed"):
+def test_bundled_full_mode_studies_say_which_inlet_they_use():
+    """The multi-fidelity and inclined studies run from the hopper; the README's quick screening
+    study keeps the flooded inlet (its spec says why)."""
+    for name in ("horizontal-ccd-mf", "inclined-speed"):
         assert load_spec(f"studies/specs/{name}.toml").inlet["kind"] == "hopper"
+    text = open("studies/specs/horizontal-ccd.toml").read()
+    assert load_spec("studies/specs/horizontal-ccd.toml").inlet["kind"] == "flooded"
+    assert "docs/validation.md" in text
