@@ -28,17 +28,24 @@ INLETS = ("hopper", "flooded", "fed")
 DEFAULT_HEAD_DIAMETERS = 2.0
 
 
-#: Margin on the particle diameter in the default ledge width (as the entrapment band's).
+#: Parcels side by side that the narrowest gap between the flight rim and a hopper side wall
+#: must hold, and the margin on that width. Between the descending rim and a side wall the gap
+#: narrows downwards; coarse parcels dragged into it jam against the wall. A gap of one parcel
+#: (plus 10 %) still jammed a chain of two parcels at quick (12.9 mm parcels, 45 % overlap at
+#: 0.8 s, seed 004's centre point); two side by side is the width used.
+LEDGE_PARCELS = 2.0
 LEDGE_MARGIN = 0.1
 
 
 def default_ledge(conveyor, parcel_diameter: float) -> float:
-    """Ledge width, m, that keeps every side wall at least ``(1 + LEDGE_MARGIN)`` parcel
-    diameters from the flight rim: ``max(0, (1 + margin) d - clearance)`` for a tube (0 for a
-    U-trough, whose sides are its walls). Parcels smaller than the clearance need none."""
+    """Ledge width, m, that keeps every side wall ``LEDGE_PARCELS`` parcel diameters (plus
+    ``LEDGE_MARGIN``) from the flight rim: ``max(0, (1 + margin) n d - clearance)`` for a tube
+    (0 for a U-trough, whose sides are its walls). Parcels smaller than the clearance pass
+    through the gap and need none."""
     if conveyor.housing != "tube" or parcel_diameter < conveyor.clearance:
         return 0.0
-    return max(0.0, (1.0 + LEDGE_MARGIN) * parcel_diameter - conveyor.clearance)
+    width = (1.0 + LEDGE_MARGIN) * LEDGE_PARCELS * parcel_diameter
+    return max(0.0, width - conveyor.clearance)
 
 
 def run_hopper(hopper, conveyor, parcel_diameter: float):

@@ -56,7 +56,9 @@ def test_default_ledge_keeps_walls_a_parcel_clear_of_the_rim():
     d = 0.0155
     ledge = _conveyor_inlet.default_ledge(conveyor, d)
     gap_at_wall = conveyor.housing_radius + ledge - conveyor.screw_radius
-    assert gap_at_wall == pytest.approx((1 + _conveyor_inlet.LEDGE_MARGIN) * d)
+    assert gap_at_wall == pytest.approx(
+        (1 + _conveyor_inlet.LEDGE_MARGIN) * _conveyor_inlet.LEDGE_PARCELS * d
+    )
     assert _conveyor_inlet.default_ledge(conveyor, 0.8 * conveyor.clearance) == 0.0
     assert _conveyor_inlet.default_ledge(_conveyor(housing="u-trough"), d) == 0.0
 
