@@ -142,6 +142,12 @@ class LocalPool:
         return _futures_as_completed(futures)
 
     def close(self, cancel: bool = False) -> None:
+        """Shut the pool down; with ``cancel``, also stop the workers' running points (they
+        would otherwise run to their end, an hour for a fine point, before the pool can close;
+        the store marks them interrupted and a resume runs them again)."""
+        if cancel:
+            for process in list((self._pool._processes or {}).values()):
+                process.terminate()
         self._pool.shutdown(wait=not cancel, cancel_futures=cancel)
 
     def describe(self) -> str:

@@ -82,3 +82,12 @@ def parcel_law_point(inputs):
         value = f0 + c * d**p
         responses[name] = (value, 1e-9 * abs(value))
     return PointOutcome(responses=responses, record={"parcel_diameter": d})
+
+
+def sleep_for(seconds: float) -> float:
+    """A worker task that sleeps (s) and returns its process id."""
+    import os
+    import time
+
+    time.sleep(seconds)
+    return os.getpid()

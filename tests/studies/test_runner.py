@@ -220,3 +220,23 @@ def test_dask_warm_up_runs_once_per_host_on_one_of_its_workers():
         assert pool.warm_up(os.getpid) == [os.getpid()]
     finally:
         pool.close()
+
+
+def test_cancelled_local_pool_stops_its_running_points():
+    """A cancel (an interrupt of the main process alone) stops a point that would run for
+    minutes instead of waiting for it, so the command exits at once."""
+    from runner_fixtures import sleep_for
+
+    pool = LocalPool(workers=1, threads_per_worker=1)
+    future = pool.submit(sleep_for, 300.0)
+    time.sleep(2.0)  # the worker has started the point
+    processes = list(pool._pool._processes.values())
+    assert processes and all(p.is_alive() for p in processes)
+    start = time.monotonic()
+    pool.close(cancel=True)
+    pool.close()  # the command's own close afterwards must not wait either
+    for p in processes:
+        p.join(timeout=10.0)
+    assert time.monotonic() - start < 10.0
+    assert not any(p.is_alive() for p in processes)
+    assert future.done()
