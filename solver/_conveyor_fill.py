@@ -2,9 +2,10 @@
 
 Particles are placed on a jittered face-centred cubic lattice (nearest sites
 ``2 r LATTICE_SPACING`` apart, a loose pour) inside the free space between shaft, flight and
-housing, lowest sites first along gravity, so a bed is built from the bottom up as a pour would
-build it. A site is free when its sphere clears the shaft, the housing and the flight at the
-screw's current rotation angle, and every particle already there.
+housing, lowest sites first along gravity, so a bed is built from the bottom up, or a random
+choice of the free sites (the cloud of a pour, solver._periodic_fill). A site is free when its
+sphere clears the shaft, the housing and the flight at the screw's current rotation angle, and
+every particle already there.
 
 The flight test is analytic. The flight's centre helicoid in the screw's body frame is
 ``x = k phi (mod pitch)``, ``k = pitch / (2 pi)``, with ``phi`` measured from +y towards +z
@@ -18,9 +19,13 @@ radius the sphere spans (the conservative side).
 from __future__ import annotations
 
 import math
+from typing import Literal
 
 import numpy as np
 from scipy.spatial import cKDTree
+
+#: Order in which :func:`place` takes the free sites.
+PlacementOrder = Literal["lowest", "random"]
 
 #: Relative gap between a new sphere and any wall or existing particle: 5 % keeps every new
 #: contact open (the engine refuses initial overlaps above 5 % of the radius).
@@ -72,6 +77,18 @@ def clear_of_walls(points, radii, conveyor, angle: float, x_range=None) -> np.nd
     p = np.asarray(points, dtype=float).reshape(-1, 3)
     r = np.broadcast_to(np.asarray(radii, dtype=float), (p.shape[0],)) * (1.0 + PLACEMENT_GAP)
     r = r + conveyor.mesh_resolution.max_deviation
+    ok = inside_free_space(p, r, conveyor, angle)
+    if x_range is not None:
+        ok &= (p[:, 0] >= x_range[0] + r) & (p[:, 0] <= x_range[1] - r)
+    return ok
+
+
+def inside_free_space(points, radii, conveyor, angle: float) -> np.ndarray:
+    """(k,) bool: spheres of ``radii`` (m; 0 for points) inside the free space between shaft,
+    housing and flight at the screw's rotation ``angle`` (rad), touching allowed; the true
+    surfaces (no gap, no mesh deviation)."""
+    p = np.asarray(points, dtype=float).reshape(-1, 3)
+    r = np.broadcast_to(np.asarray(radii, dtype=float), (p.shape[0],))
     y, z = p[:, 1], p[:, 2]
     rho = np.hypot(y, z)
     ok = rho >= conveyor.shaft_radius + r
@@ -83,10 +100,7 @@ def clear_of_walls(points, radii, conveyor, angle: float, x_range=None) -> np.nd
         below = (z <= 0.0) & (rho <= big_r - r)
         above = (z > 0.0) & (np.abs(y) <= big_r - r) & (z <= top - r)
         ok &= below | above
-    ok &= flight_distance(p, conveyor, angle, r) >= r
-    if x_range is not None:
-        ok &= (p[:, 0] >= x_range[0] + r) & (p[:, 0] <= x_range[1] - r)
-    return ok
+    return ok & (flight_distance(p, conveyor, angle, r) >= r)
 
 
 def lattice_sites(lo, hi, spacing: float, rng, *, period_x: float | None = None) -> np.ndarray:
@@ -166,8 +180,10 @@ def place(
     existing_positions=None,
     existing_radii=None,
     period_x=None,
+    order: PlacementOrder = "lowest",
 ):
-    """Up to ``count`` new overlap-free spheres in the free space, lowest first along gravity.
+    """Up to ``count`` new overlap-free spheres in the free space, lowest first along gravity
+    (or a random choice of the free sites).
 
     Parameters
     ----------
@@ -189,6 +205,9 @@ def place(
         Spheres already present.
     period_x : float, optional
         Period along x (periodic mode; x_range must then be (0, period)).
+    order : {"lowest", "random"}
+        ``"lowest"`` builds a bed from the bottom up; ``"random"`` takes ``count`` of the free
+        sites at random wherever they are (a cloud spread over the free space, for a pour).
 
     Returns
     -------
@@ -213,11 +232,14 @@ def place(
     if existing_positions is not None and len(existing_positions):
         ok = clear_of_particles(sites, radii, existing_positions, existing_radii, period_x)
         sites, phase = sites[ok], phase[ok]
+    if order == "random":
+        chosen = rng.permutation(sites.shape[0])[:count]
+        return sites[chosen], phase[chosen].astype(np.int64)
     g = np.asarray(gravity, dtype=float)
     down = g / np.linalg.norm(g)
     height = -(sites @ down)
-    order = np.lexsort((rng.random(sites.shape[0]), np.round(height, 9)))[:count]
-    return sites[order], phase[order].astype(np.int64)
+    chosen = np.lexsort((rng.random(sites.shape[0]), np.round(height, 9)))[:count]
+    return sites[chosen], phase[chosen].astype(np.int64)
 
 
 def band_tags(positions, conveyor, n_bands: int) -> np.ndarray:
