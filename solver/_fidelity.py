@@ -41,10 +41,12 @@ and torque are steady (MSER truncation of per-revolution batch means,
 ``max_revolutions`` or ``max_simulated_time`` at the latest (flagged not steady). Samples:
 ``samples_per_revolution``.
 
-Filling: particles are placed on a jittered lattice in the free space from the bottom up; if the
-target mass does not fit at once the bed settles for ``settle_time`` (in periodic mode without
-friction) and is topped up, at most ``fill_rounds`` times; in periodic mode the material's
-friction then returns for one more ``settle_time`` (solver.conveyor).
+Filling: in periodic mode the bed is poured with the material's friction (solver._periodic_fill);
+when no free site is left it settles for ``settle_time`` and the pour resumes, at most
+``fill_rounds`` times (the ``"frictionless"`` procedure: lattice rounds settled without friction,
+friction back for one more ``settle_time``). In full mode particles are placed on a jittered
+lattice from the bottom up, settled with friction for ``settle_time`` and topped up, at most
+``fill_rounds`` times (solver.conveyor).
 
 Meshes: all presets but ``paper`` use DEM-resolution copies of the screw and housing meshes
 (:func:`mesh_conveyor`: a helix segment about ``mesh_edge_diameters`` parcel diameters long,
@@ -121,9 +123,10 @@ class Fidelity:
     samples_per_revolution : int
         Time-series samples per revolution.
     fill_rounds : int
-        Fill/settle rounds when the target mass does not fit at once.
+        Fill/settle rounds when the target mass does not fit at once (the pour: settles for
+        want of a free site).
     settle_time : float
-        Settling time between fill rounds, s.
+        Settling time between fill rounds and after the last, s.
     mesh_edge_diameters : float or None
         Build the screw and housing meshes at DEM resolution: helix segments per turn such that
         a segment along the flight tip is about this many largest-particle diameters long

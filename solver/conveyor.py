@@ -20,13 +20,11 @@ Modes
 Fill level and bulk density: ``fill_level`` f asks for the mass ``f * V_free * rho_bulk`` (the
 material's bulk density, or ``DEFAULT_SOLID_FRACTION`` times the solid density where no bulk
 density is known). Coarse particles in a narrow channel may not reach it (wall porosity); the
-achieved value is ``fill_fraction``. In periodic mode the bed is placed on a loose lattice and
-settles between fill rounds with sliding and rolling friction switched off
-(:meth:`_ConveyorRun._fill`), so it packs densely instead of keeping the lattice's loose 0.49
-solid fraction; the material's own coefficients come back for a last settle before measuring.
-A frictionless bed packs denser than a poured frictional one (random close packing, about 0.64,
-against 0.61 for the calibrated limestone), so where the parcels are fine enough for the walls
-not to limit it, the asked mass fills a little less than ``fill_level`` of the free volume.
+achieved value is ``fill_fraction``. In periodic mode the bed is poured with the material's
+friction while the screw stands still (``fill_procedure="pour"``; or settled without friction,
+``"frictionless"``, the procedure of earlier versions) and its packing is measured at the start
+of measurement as the pour test measures a poured bed (:mod:`solver._periodic_fill`,
+``details["bed_bulk_density"]``); a RuntimeWarning says when the mass asked does not fit.
 
 Steady state and errors: mass flow, torque and (full mode) the hold-up are reduced to one value
 per screw revolution; the start-up transient is cut by MSER truncation of those batch means
@@ -52,7 +50,14 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from solver import _conveyor_fill, _conveyor_inlet, _conveyor_measure, _fidelity, _wall_regions
+from solver import (
+    _conveyor_fill,
+    _conveyor_inlet,
+    _conveyor_measure,
+    _fidelity,
+    _periodic_fill,
+    _wall_regions,
+)
 
 MODES = ("periodic", "full")
 
@@ -331,14 +336,6 @@ def check_inlet_inputs(conveyor, material, speed, preset, mode, feed_rate, inlet
     return inlet, hopper
 
 
-def _frictionless(interactions: dict) -> dict:
-    """The interaction table with sliding and rolling friction set to zero (settling)."""
-    return {
-        pair: dataclasses.replace(inter, friction=0.0, rolling_friction=0.0)
-        for pair, inter in interactions.items()
-    }
-
-
 def _bulk_density(material) -> tuple[float, str]:
     if material.bulk_density is not None:
         return float(material.bulk_density), "material"
@@ -398,6 +395,7 @@ def simulate_conveyor(
     feed_rate=None,
     pitches=2,
     tags=None,
+    fill_procedure=None,
     inlet=None,
     hopper=None,
     hopper_refill=True,
@@ -439,6 +437,12 @@ def simulate_conveyor(
         001's hopper bands); a mapping ``name -> region`` (``solver.regions`` Box, Cylinder,
         Annulus) tags by the first region holding the start position. The time series then
         carries ``mass_flow_<tag>``.
+    fill_procedure : {"pour", "frictionless"}, optional
+        Periodic mode: how the bed is made (:mod:`solver._periodic_fill`). ``"pour"``
+        (default): poured with the material's friction while the screw stands still;
+        ``"frictionless"``: settled without friction, the screw turning, friction back for the
+        last settle (earlier versions). The bed's packing at the start of measurement is in
+        ``details`` (``bed_solid_fraction``, ``bed_bulk_density``, ``fill_reached``).
     inlet : {"hopper", "flooded", "fed"}, optional
         Full mode: a hopper column over the inlet kept full to its head, the inlet pitch kept
         full without overburden, or fed at ``feed_rate`` (:mod:`solver._conveyor_inlet`).
@@ -475,6 +479,7 @@ def simulate_conveyor(
         standard's estimate (``power_standard_ratio``).
     """
     wall_start = time.perf_counter()
+    procedure = _periodic_fill.check_procedure(fill_procedure, mode)
     material, speed, fill, preset = _check_inputs(
         conveyor, material, speed_rpm, fill_level, mode, fidelity, seed, duration, feed_rate,
         pitches, tags,
@@ -486,6 +491,7 @@ def simulate_conveyor(
         conveyor, material, speed, fill, mode, preset, int(seed), duration, feed_rate,
         int(pitches), tags, progress, inlet, hopper, bool(hopper_refill),
     )  # fmt: skip
+    run.fill_procedure = procedure
     from solver import SimulationError
 
     try:
@@ -520,6 +526,10 @@ class _ConveyorRun:
         self.feed_rate, self.pitches, self.progress = feed_rate, pitches, progress
         self.inlet, self.hopper = inlet, hopper
         self.rng = np.random.default_rng(seed)
+        # periodic mode's fill procedure (simulate_conveyor sets the one asked); a poured bed is
+        # made with the screw at rest, which starts at the start of measurement (spin_start)
+        self.fill_procedure = "pour" if mode == "periodic" else None
+        self.spin_start = None
         self.fid = _fidelity.resolve(preset, conveyor, material, speed)
         youngs = self.fid.youngs_modulus if self.fid.softened else None
         self.eng = material.to_engine(scale=self.fid.scale, youngs_modulus=youngs)
@@ -611,7 +621,8 @@ class _ConveyorRun:
         }
         self.screw = self.sim.add_mesh(
             screw_mesh, material=wall, name="screw", axis=(1.0, 0.0, 0.0),
-            origin=(0.0, 0.0, 0.0), angular_velocity=self.omega, **wear,
+            origin=(0.0, 0.0, 0.0),
+            angular_velocity=self._screw_speed if mode == "periodic" else self.omega, **wear,
         )  # fmt: skip
         self.housing = self.sim.add_mesh(housing_mesh, material=wall, name="housing", **wear)
         if self.column is not None:
@@ -662,12 +673,24 @@ class _ConveyorRun:
         self.bar = None
 
     # ------------------------------------------------------------------ particles
-    def _angle(self) -> float:
-        return self.omega * self.sim.time
+    def _still(self) -> bool:
+        """Whether the screw stands still (during a pour, before measurement)."""
+        return self.fill_procedure == "pour" and self.spin_start is None
 
-    def _insert(self, count, x_range, column=False):
-        """Place up to `count` particles in x_range (in the hopper column with ``column``);
-        returns the mass inserted."""
+    def _screw_speed(self, t) -> float:
+        """The screw's angular velocity at time t (s), rad/s."""
+        return 0.0 if self._still() else self.omega
+
+    def _angle(self) -> float:
+        """The screw's rotation since t = 0, rad."""
+        if self.fill_procedure != "pour":
+            return self.omega * self.sim.time
+        return 0.0 if self.spin_start is None else self.omega * (self.sim.time - self.spin_start)
+
+    def _insert(self, count, x_range, column=False, *, order="lowest", speed=0.0):
+        """Place up to `count` particles in x_range (in the hopper column with ``column``),
+        moving at ``speed`` (m/s) along gravity, sites taken in ``order`` (see
+        ``_conveyor_fill.place``). Returns the mass inserted."""
         if count <= 0:
             return 0.0
         n = self.sim.n_particles
@@ -688,13 +711,16 @@ class _ConveyorRun:
                 self.conveyor, int(count), self.radii, self.fractions, angle=self._angle(),
                 gravity=self.gravity, rng=self.rng, x_range=x_range,
                 existing_positions=existing, existing_radii=existing_r, period_x=period,
+                order=order,
             )  # fmt: skip
+        down = self.gravity / np.linalg.norm(self.gravity)
         mass = 0.0
         for k, name in enumerate(self.phases):
             sel = phase == k
             if not sel.any():
                 continue
-            ids = self.sim.add_particles(pos[sel], self.radii[k], name)
+            velocities = np.tile(speed * down, (int(sel.sum()), 1)) if speed else None
+            ids = self.sim.add_particles(pos[sel], self.radii[k], name, velocities=velocities)
             self.tagger.assign(ids, pos[sel])
             mass += float(sel.sum()) * self.eng.material.phase(name).particle_mass
             self.inserted_count += int(sel.sum())
@@ -719,25 +745,19 @@ class _ConveyorRun:
         return mass / (self.free_volume * self.bulk_density)
 
     def _fill(self):
-        """Place the target mass in rounds; in periodic mode settle without friction, then with it.
-
-        Each round places what fits on the loose lattice and lets it settle for the preset's
-        ``settle_time``. In periodic mode sliding and rolling friction are off meanwhile
-        (cohesion and restitution kept): frictionless spheres pack densely, so the next round
-        finds room where a frictional bed would have kept the lattice's voids. (Seed 002's screw
-        at 4 diameters across, fill 0.95 asked, friction 0.5 / rolling 0.4: 0.74 placed with
-        friction, 0.86 without.) The material's coefficients then return for one more
-        ``settle_time`` before measuring. Full mode settles with friction throughout.
+        """Place the target mass: in periodic mode by the fill procedure
+        (:func:`solver._periodic_fill.fill`, which measures the bed and warns); in full mode in
+        rounds on the loose lattice, each settled with friction for the preset's
+        ``settle_time`` (the initial fill only shortens the start-up: the inlet sets the
+        steady fill).
         """
         target = self.fill * self.free_volume * self.bulk_density
         self.fill_target_mass = target
+        if self.mode == "periodic":
+            self.fill_record = _periodic_fill.fill(self, self.fill_procedure)
+            return
         sample_time = self.sample_every * self.dt
         settle = max(1, math.ceil(self.preset.settle_time / sample_time)) * sample_time
-        # full mode: the initial fill only shortens the start-up (the inlet sets the steady fill),
-        # and a frictionless bed would be conveyed out of the open end or slide down an incline
-        frictionless = self.mode == "periodic"
-        if frictionless:
-            self.sim.set_interactions(_frictionless(self.eng.interactions))
         for _ in range(self.preset.fill_rounds):
             count = int(math.floor((target - self.inserted_mass) / self.mean_mass + 1e-9))
             if count <= 0:
@@ -745,9 +765,6 @@ class _ConveyorRun:
             if self._insert(count, (0.0, self.length)) == 0.0:
                 break
             self._run(settle)  # whole sample intervals: samples stay on revolution boundaries
-        if frictionless:
-            self.sim.set_interactions(self.eng.interactions)
-            self._run(settle)
         reached = self._fill_of(self.inserted_mass)
         if reached < FILL_SHORTFALL_WARNING * self.fill:
             warnings.warn(
@@ -854,6 +871,7 @@ class _ConveyorRun:
     # ------------------------------------------------------------------ main loop
     def execute(self, wall_start) -> ConveyorResult:
         self._fill()
+        self.spin_start = self.sim.time  # a screw that stood still for the pour starts now
         ids = self.sim.ids
         self.counter.update(ids, self.sim.positions[:, 0], self.sim.masses, self.tagger.of_id[ids])
         self.sim.reset_wall_fields(self.screw)
@@ -1055,6 +1073,7 @@ class _ConveyorRun:
             )
         else:
             details["mass_flow_momentum"] = m["mass_flow_momentum"]
+            details.update(self.fill_record.details())
             details["mass_flow_momentum_stderr"] = e["mass_flow_momentum"]
         import numba
 

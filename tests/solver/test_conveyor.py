@@ -230,41 +230,9 @@ def test_a_fill_the_parcels_cannot_reach_warns_and_reports_the_fill_reached(peri
     )
     assert periodic.fill_fraction == pytest.approx(reached, rel=1e-12)
     assert reached < 0.9 * 0.95
-    with pytest.warns(RuntimeWarning, match=r"fill reached 0\.\d+ of the free volume"):
+    with pytest.warns(RuntimeWarning, match=r"fill_level 0\.95 asked, 0\.\d+ reached"):
         simulate_conveyor(SEED_002, "limestone-powder", speed_rpm=120.0, fill_level=0.95,
                           mode="periodic", fidelity="smoke", duration=0.5)  # fmt: skip
-
-
-def test_periodic_fill_settles_without_friction_and_hands_back_the_material_friction():
-    """The bed settles between fill rounds without friction (it packs denser) and measures with
-    the material's own coefficients: the engine's pair table after the fill is the material's,
-    and every fill-round settle ran frictionless."""
-    from solver import conveyor as conveyor_module
-
-    lime = materials.get("limestone-powder")
-    run = conveyor_module._ConveyorRun(
-        SEED_002, lime, 40.0, 0.95, "periodic", _fidelity.get("smoke"), 0, None, None, 2, None,
-        False,
-    )  # fmt: skip
-    tables = []
-    run_segment = run._run
-
-    def spy(duration, callback=None):
-        tables.append(run.sim._prm[["mu", "mu_roll"]].copy())
-        return run_segment(duration, callback)
-
-    run._run = spy
-    run._fill()
-    assert len(tables) >= 2
-    assert all((t["mu"] == 0).all() and (t["mu_roll"] == 0).all() for t in tables[:-1])
-    particle, wall = lime.phases[0].name, lime.wall.name
-    index = {name: k for k, name in enumerate(run.sim._materials)}
-    pp = run.sim._prm[index[particle], index[particle]]
-    pw = run.sim._prm[index[particle], index[wall]]
-    assert (pp["mu"], pp["mu_roll"]) == (0.5, 0.4)
-    assert (pw["mu"], pw["mu_roll"]) == (0.44, 0.4)
-    for field in ("mu", "mu_roll"):  # the last settle ran with the material's table
-        np.testing.assert_array_equal(tables[-1][field], run.sim._prm[field])
 
 
 # --------------------------------------------------------------------------- slow validations
