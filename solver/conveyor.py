@@ -170,7 +170,10 @@ class ConveyorResult:
         the steady means (with ``_stderr``) of axial_speed_ratio and corotation, and
         ``power_standard``: the DIN 15262 terms (``progress``, ``no_load``, ``lift``,
         ``total``, ``material``, and their inputs) with the ``band`` (None without an
-        estimate).
+        estimate). In periodic mode also the fill and the bed's packing at the start of
+        measurement (``fill_procedure``, ``fill_target``, ``fill_reached``,
+        ``bed_solid_fraction``, ``bed_bulk_density``, ``bed_density_ratio``, ...:
+        ``solver._periodic_fill.FillRecord.details``).
     """
 
     mass_flow: float
