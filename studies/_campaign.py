@@ -145,7 +145,7 @@ def run_study(
     with RunStore(out_dir) as store:
         store.bind_study(spec.name, spec.text, spec.spec_hash, package_versions())
         store.plan(plan.points)
-        _check_planned(store, plan.points, out_dir)
+        check_planned(store, plan.points, out_dir)
         tasks = [PointTask(p.key, plan.inputs[p.key]) for p in plan.points]
         todo = [t for t in tasks if store.point(t.key)["status"] != "done"]
         label = level_label(spec, "low")
@@ -176,15 +176,16 @@ def run_study(
     )
 
 
-def _check_planned(store: RunStore, points, out_dir: Path) -> None:
-    """Every planned key is in the store (a row with the same design index but another key is
-    kept by `RunStore.plan`: results of other solver or geometry code)."""
-    stored = set(store.keys())
+def check_planned(store: RunStore, points, out_dir: Path, *, role: str | None = None,
+                  what: str = "design points", results: str = "results") -> None:  # fmt: skip
+    """Every planned key (of ``role``) is in the store (a row with the same design index but
+    another key is kept by `RunStore.plan`: results of other solver or geometry code)."""
+    stored = set(store.keys(role=role))
     missing = [p for p in points if p.key not in stored]
     if missing:
         raise ValueError(
-            f"{out_dir} holds this study's results from another version of the solver or "
-            f"geometry code ({len(missing)} of {len(points)} design points have other keys); "
+            f"{out_dir} holds this study's {results} from another version of the solver or "
+            f"geometry code ({len(missing)} of {len(points)} {what} have other keys); "
             "run it into a new --out directory"
         )
 

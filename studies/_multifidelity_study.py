@@ -244,14 +244,10 @@ def run_high_stage(
         )
     planned, tasks = high_points(spec, plan, selection)
     store.plan(planned)
-    stored = set(store.keys(role=HIGH_ROLE))
-    other = [p for p in planned if p.key not in stored]
-    if other:
-        raise ValueError(
-            f"{store.path.parent} holds this study's high-fidelity results from another "
-            f"version of the solver or geometry code ({len(other)} of {len(planned)} high "
-            "points have other keys); run it into a new --out directory"
-        )
+    from studies._campaign import check_planned
+
+    check_planned(store, planned, store.path.parent, role=HIGH_ROLE, what="high points",
+                  results="high-fidelity results")  # fmt: skip
     todo = [t for t in tasks if store.point(t.key)["status"] != "done"]
     log.info("%d high-fidelity points, %d to run", len(tasks), len(todo))
     return run_points(
