@@ -96,8 +96,8 @@ SMALL = _SPEC.format(
     confirmation="false",
 )
 # 2^2 + centre over speed and wall friction, main effects (2 error DF), confirmation on. Not fill:
-# smoke's 25 mm parcels fill at most ~0.25 of this screw's free volume, so fill 0.4 and 0.6 place
-# the same parcels and give identical runs.
+# smoke's 25 mm parcels, two across this screw's channel, pour to about 0.65 of its free volume
+# at most, so a fill factor would measure how far the pour falls short rather than the fill.
 FULL = _SPEC.format(
     name="ff22c",
     factors=_SPEED + _WALL_FRICTION,
