@@ -215,30 +215,47 @@ def place(
     phases : (k,) int
         Index into ``radii_by_phase``.
     """
+    big_r = conveyor.housing_radius
+    top = big_r if conveyor.housing == "tube" else conveyor.side_height
+    walls_x = None if period_x else x_range
+    g = np.asarray(gravity, dtype=float)
+    down = g / np.linalg.norm(g)
+    return place_on_lattice(
+        (x_range[0], -big_r, -big_r), (x_range[1], big_r, top), count, radii_by_phase,
+        count_fractions, lambda sites, radii: clear_of_walls(sites, radii, conveyor, angle,
+                                                               walls_x),
+        rng=rng, existing_positions=existing_positions, existing_radii=existing_radii,
+        period_x=period_x, height=None if order == "random" else (lambda sites: -(sites @ down)),
+    )  # fmt: skip
+
+
+def place_on_lattice(
+    lo, hi, count: int, radii_by_phase, count_fractions, clear, *, rng,
+    existing_positions=None, existing_radii=None, period_x=None, height=None,
+):  # fmt: skip
+    """Up to ``count`` overlap-free spheres on the jittered lattice over the box ``lo``-``hi``.
+
+    ``clear(sites, radii) -> (k,) bool`` says which sites clear the walls; sites that also clear
+    the existing spheres are taken lowest ``height(sites)`` first (ties at random), or at random
+    when ``height`` is None. Returns (positions (k, 3), phases (k,) int into ``radii_by_phase``).
+    """
     radii_by_phase = np.asarray(radii_by_phase, dtype=float)
     if count <= 0:
         return np.zeros((0, 3)), np.zeros(0, dtype=np.int64)
-    r_max = float(radii_by_phase.max())
-    spacing = 2.0 * r_max * LATTICE_SPACING
-    big_r = conveyor.housing_radius
-    top = big_r if conveyor.housing == "tube" else conveyor.side_height
-    lo = np.array([x_range[0], -big_r, -big_r])
-    hi = np.array([x_range[1], big_r, top])
-    sites = lattice_sites(lo, hi, spacing, rng, period_x=period_x)
+    spacing = 2.0 * float(radii_by_phase.max()) * LATTICE_SPACING
+    sites = lattice_sites(np.asarray(lo, float), np.asarray(hi, float), spacing, rng,
+                          period_x=period_x)  # fmt: skip
     phase = rng.choice(len(radii_by_phase), size=sites.shape[0], p=np.asarray(count_fractions))
     radii = radii_by_phase[phase]
-    ok = clear_of_walls(sites, radii, conveyor, angle, None if period_x else x_range)
+    ok = clear(sites, radii)
     sites, phase, radii = sites[ok], phase[ok], radii[ok]
     if existing_positions is not None and len(existing_positions):
         ok = clear_of_particles(sites, radii, existing_positions, existing_radii, period_x)
         sites, phase = sites[ok], phase[ok]
-    if order == "random":
+    if height is None:
         chosen = rng.permutation(sites.shape[0])[:count]
-        return sites[chosen], phase[chosen].astype(np.int64)
-    g = np.asarray(gravity, dtype=float)
-    down = g / np.linalg.norm(g)
-    height = -(sites @ down)
-    chosen = np.lexsort((rng.random(sites.shape[0]), np.round(height, 9)))[:count]
+    else:
+        chosen = np.lexsort((rng.random(sites.shape[0]), np.round(height(sites), 9)))[:count]
     return sites[chosen], phase[chosen].astype(np.int64)
 
 

@@ -118,22 +118,13 @@ def place_in_column(
     positions : (k, 3) float
     phases : (k,) int
     """
-    radii_by_phase = np.asarray(radii_by_phase, dtype=float)
-    if count <= 0:
-        return np.zeros((0, 3)), np.zeros(0, dtype=np.int64)
-    spacing = 2.0 * float(radii_by_phase.max()) * _conveyor_fill.LATTICE_SPACING
-    lo = np.array([hopper.start, -hopper.half_span, min(0.0, hopper.edge_height)])
-    hi = np.array([hopper.end, hopper.half_span, hopper.top])
-    sites = _conveyor_fill.lattice_sites(lo, hi, spacing, rng)
-    phase = rng.choice(len(radii_by_phase), size=sites.shape[0], p=np.asarray(count_fractions))
-    radii = radii_by_phase[phase]
-    ok = column_clear(sites, radii, conveyor, hopper, angle)
-    sites, phase, radii = sites[ok], phase[ok], radii[ok]
-    if existing_positions is not None and len(existing_positions):
-        ok = _conveyor_fill.clear_of_particles(sites, radii, existing_positions, existing_radii)
-        sites, phase = sites[ok], phase[ok]
-    order = np.lexsort((rng.random(sites.shape[0]), np.round(sites[:, 2], 9)))[:count]
-    return sites[order], phase[order].astype(np.int64)
+    return _conveyor_fill.place_on_lattice(
+        (hopper.start, -hopper.half_span, min(0.0, hopper.edge_height)),
+        (hopper.end, hopper.half_span, hopper.top), count, radii_by_phase, count_fractions,
+        lambda sites, radii: column_clear(sites, radii, conveyor, hopper, angle), rng=rng,
+        existing_positions=existing_positions, existing_radii=existing_radii,
+        height=lambda sites: sites[:, 2],
+    )  # fmt: skip
 
 
 class InletFeed:
