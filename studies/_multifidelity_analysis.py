@@ -70,18 +70,16 @@ class CorrectedVerdict:
     @property
     def text(self) -> str:
         """One sentence: the verdict and the statements of the checks that set it."""
-        reasons = [c.statement for c in self.checks if c.status == self.status]
-        head = f"{self.response} (corrected): {self.verdict}"
-        return head + (": " + "; ".join(reasons) if reasons and self.status != "pass" else "")
+        from surrogate._verdict import verdict_sentence
+
+        label = f"{self.response} (corrected)"
+        return verdict_sentence(label, self.verdict, self.status, self.checks)
 
     def to_frame(self) -> pd.DataFrame:
         """One row per check: status, statement, rule."""
-        return pd.DataFrame(
-            [
-                {"check": c.name, "status": c.status, "statement": c.statement, "rule": c.rule}
-                for c in self.checks
-            ]
-        ).set_index("check")
+        from surrogate._verdict import checks_frame
+
+        return checks_frame(self.checks)
 
 
 @dataclass(frozen=True)

@@ -116,9 +116,7 @@ class ModelVerdict:
     @property
     def text(self) -> str:
         """One sentence: the verdict and the statements of the checks that set it."""
-        reasons = [c.statement for c in self.checks if c.status == self.status]
-        head = f"{self.response}: {self.verdict}"
-        return head + (": " + "; ".join(reasons) if reasons and self.status != "pass" else "")
+        return verdict_sentence(self.response, self.verdict, self.status, self.checks)
 
     def to_dict(self) -> dict:
         """Plain-Python form (JSON-ready: NaN becomes None)."""
@@ -132,12 +130,25 @@ class ModelVerdict:
 
     def to_frame(self) -> pd.DataFrame:
         """One row per check: status, statement, rule."""
-        return pd.DataFrame(
-            [
-                {"check": c.name, "status": c.status, "statement": c.statement, "rule": c.rule}
-                for c in self.checks
-            ]
-        ).set_index("check")
+        return checks_frame(self.checks)
+
+
+def verdict_sentence(label: str, verdict: str, status: str, checks) -> str:
+    """One sentence: ``label: verdict`` and, unless it passed, the statements of the checks
+    whose status set it."""
+    reasons = [c.statement for c in checks if c.status == status]
+    head = f"{label}: {verdict}"
+    return head + (": " + "; ".join(reasons) if reasons and status != "pass" else "")
+
+
+def checks_frame(checks) -> pd.DataFrame:
+    """One row per check (index ``check``): status, statement, rule."""
+    return pd.DataFrame(
+        [
+            {"check": c.name, "status": c.status, "statement": c.statement, "rule": c.rule}
+            for c in checks
+        ]
+    ).set_index("check")
 
 
 def format_p(p: float | None) -> str:
