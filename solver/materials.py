@@ -1,12 +1,14 @@
-"""Bulk-material library of the seed papers, with overrides and coarse graining for the engine.
+"""Bulk-material model and the catalogue of the seed papers' materials, for the engine.
 
 ``materials.get(name)`` returns a :class:`BulkMaterial`: the particle phase(s), the contact
 coefficients of every particle-particle and particle-wall pair, the wall (steel, with Archard
-wear defaults), the cohesion model and the reference bulk properties, each value traced to its
-seed table. ``material.replace(...)`` makes variants for sensitivity studies, ``material.scaled(s)``
-coarse-grains it by the energy-density-preserving rules of :mod:`solver._scaling`, and
-``material.to_engine(scale)`` builds the engine's ``solver.Material`` / ``solver.Interaction``
-objects.
+wear defaults), the cohesion model and the reference bulk properties. The catalogue is data: one
+TOML file per material in ``solver/catalogue/`` (listed by its ``index.toml``), each value
+commented with the seed table it comes from or the reason it was chosen, and the works cited as
+``references``; :func:`names` lists them. ``material.replace(...)`` makes variants for
+sensitivity studies, ``material.scaled(s)`` coarse-grains it by the energy-density-preserving
+rules of :mod:`solver._scaling`, and ``material.to_engine(scale)`` builds the engine's
+``solver.Material`` / ``solver.Interaction`` objects.
 
 Radii are those of the seed's DEM particles (already coarse-grained where the seed did so);
 ``scale`` is a further factor on top of them.
@@ -15,9 +17,12 @@ Radii are those of the seed's DEM particles (already coarse-grained where the se
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
+import tomllib
 from collections.abc import Mapping
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any, Literal
 
 from geometry import PROGRESS_RESISTANCE_CLASSES
@@ -45,13 +50,6 @@ STEEL_HARDNESS = 186.0 * 9.80665e6
 # (replace(adhesion_fraction=...) on a non-adhesive material), as a fraction of the smallest
 # DEM radius. The same ratio is the fine-powder default (an assumption, see fine_powder()).
 DEFAULT_ADHESION_DISTANCE_RATIO = 0.05
-
-# Concrete cohesion against batch time (see concrete()):
-CONCRETE_REFERENCE_BATCH_TIME_MIN = 5.0  # seed 000 section 4.2: "T_rest = 5 min"
-CONCRETE_REFERENCE_SURFACE_ENERGY_MORTAR = 0.25  # J/m2, seed 000 section 4.2, r_pp
-CONCRETE_REFERENCE_SURFACE_ENERGY_MORTAR_WALL = 0.15  # J/m2, seed 000 section 4.2, r_pw
-CONCRETE_COHESION_EXPONENT = 0.343  # seed 000 section 4.3.2, driving power ~ x**0.343
-CONCRETE_MAX_BATCH_TIME_MIN = 55.0  # seed 000 section 4.3.2: fits valid below 55 min
 
 # Progress resistance coefficient lambda (DIN 15262 drive power, geometry.din15262_power) of a
 # material the method's tables do not class: their heaviest class, 4.0 (cement, gypsum, clay,
@@ -347,6 +345,25 @@ class EngineMaterials:
         }
 
 
+@dataclass(frozen=True)
+class Reference:
+    """One source of a catalogue material's values.
+
+    Attributes
+    ----------
+    label : str
+        Short name the ``source`` and ``notes`` strings use, e.g. ``"seed 002"``.
+    citation : str
+        Authors, title and where it was published, as far as known (the seed file for a seed).
+    gives : str
+        Which values come from it.
+    """
+
+    label: str
+    citation: str
+    gives: str
+
+
 # --------------------------------------------------------------------------- the bulk material
 
 
@@ -386,6 +403,8 @@ class BulkMaterial:
         Seed and table every number comes from.
     notes : str
         Defaults chosen where the seed is silent, and other caveats.
+    references : tuple of Reference
+        The works ``source`` and ``notes`` cite.
     variant : str
         What distinguishes this instance from the library entry (overrides, batch time, scale).
     """
@@ -402,6 +421,7 @@ class BulkMaterial:
     coarse_graining: float | None = None
     source: str = ""
     notes: str = ""
+    references: tuple[Reference, ...] = ()
     variant: str = ""
 
     def __post_init__(self) -> None:
@@ -409,6 +429,7 @@ class BulkMaterial:
             raise ValueError(f"name must be a non-empty string, got {self.name!r}")
         object.__setattr__(self, "phases", tuple(self.phases))
         object.__setattr__(self, "contacts", tuple(self.contacts))
+        object.__setattr__(self, "references", tuple(self.references))
         if not self.phases:
             raise ValueError(f"{self.name}: phases must hold at least one Phase, got none")
         names = [p.name for p in self.phases]
@@ -877,7 +898,7 @@ class BulkMaterial:
             If the engine (``solver.Material``, ``solver.Interaction``) is not available.
         """
         scaled = self.scaled(scale, youngs_modulus=youngs_modulus)
-        from solver import Interaction, Material  # engine classes (issue 3); lazy by design
+        from solver import Interaction, Material  # lazy: solver imports this module
 
         materials = [
             Material(
@@ -936,6 +957,7 @@ class BulkMaterial:
             "coarse_graining": self.coarse_graining,
             "source": self.source,
             "notes": self.notes,
+            "references": [dataclasses.asdict(r) for r in self.references],
         }
 
     def to_frame(self):
@@ -990,120 +1012,204 @@ def count_fractions_from_mass(
     return tuple(c / total for c in counts)
 
 
-# --------------------------------------------------------------------------- the library
+# --------------------------------------------------------------------------- the catalogue
+
+# One TOML file per material (values, their sources, and the reasons for every value the seeds do
+# not give), listed in order by index.toml; shipped with the package.
+CATALOGUE = Path(__file__).resolve().parent / "catalogue"
+
+_TOP_KEYS = {
+    "name": True,
+    "phases": True,
+    "contacts": True,
+    "wall": False,
+    "cohesion_model": True,
+    "rolling_model": True,
+    "bulk_density": False,
+    "angle_of_repose_deg": False,
+    "progress_resistance_class": False,
+    "coarse_graining": False,
+    "source": True,
+    "notes": False,
+    "references": True,
+    "batch_time": False,
+}
+_PHASE_KEYS = {f.name: f.default is dataclasses.MISSING for f in dataclasses.fields(Phase)}
+_CONTACT_KEYS = {"pair": True} | {
+    f.name: f.default is dataclasses.MISSING
+    for f in dataclasses.fields(Contact)
+    if f.name not in ("first", "second")
+}
+_WALL_KEYS = {f.name: False for f in dataclasses.fields(WallMaterial)}
+_REFERENCE_KEYS = {"label": True, "citation": True, "gives": True}
+_BATCH_TIME_KEYS = {
+    "reference_min": True,
+    "max_min": True,
+    "exponent": True,
+    "basis": True,
+    "source": True,
+    "surface_energy": True,
+}
+_BATCH_TIME_ENERGY_KEYS = {"pair": True, "at_reference": True}
 
 
-def _steel_wall(**overrides: Any) -> WallMaterial:
-    return dataclasses.replace(WallMaterial(), **overrides)
+@dataclass(frozen=True)
+class _BatchTimeCohesion:
+    """JKR surface energies that grow with batch time as ``(t / reference_min)**exponent``."""
+
+    reference_min: float
+    max_min: float
+    exponent: float
+    basis: str
+    source: str
+    at_reference: tuple[tuple[tuple[str, str], float], ...]
 
 
-def limestone_powder() -> BulkMaterial:
-    """Limestone powder of seed 002 (Table 1), its friction calibrated on Table 1's angle of repose.
+def _fields(table: Any, keys: Mapping[str, bool], where: str) -> dict[str, Any]:
+    """``table`` as a dict; refuses unknown keys and missing required ones (``keys``: required?)."""
+    if not isinstance(table, Mapping):
+        raise ValueError(f"{where} must be a table, got {table!r}")
+    unknown = sorted(set(table) - set(keys))
+    if unknown:
+        raise ValueError(f"{where} keys must be among {', '.join(keys)}, got {', '.join(unknown)}")
+    missing = [k for k, required in keys.items() if required and k not in table]
+    if missing:
+        raise ValueError(f"{where} must give {', '.join(missing)}, got none")
+    return dict(table)
 
-    From seed 002 Table 1: DEM solid density 1980 kg/m3, DEM particle radius 3 mm (uniform),
-    external (particle-wall) friction 0.44, bulk density 1170 kg/m3, angle of repose 36.4 deg
-    (real granulation 1-20 um, so the 3 mm particles are not a defined coarse-graining factor).
-    Seed 002's conveyor: D 160 mm, d 70 mm, pitch 75 mm.
 
-    Particle-particle friction 0.5 and rolling friction 0.4 (particle and wall pairs), not
-    Table 1's internal friction 0.24: calibrated here, as seed 002 calibrated its own set, on
-    the measured angle of repose. A poured heap of these 3 mm spheres (quasi-2D, the stiffness
-    ``quick`` uses) stands at 36.3-37.3 deg with 0.5 / 0.4 (two pours) and at 19.8 deg with
-    Table 1's 0.24 and rolling 0.05; with 0.24, no rolling friction (0.3-0.8) lifts it above
-    about 29.5 deg
-    (docs/validation.md, "Conveyor", session 4; ``tests/solver/test_limestone_calibration.py``).
-    This engine's rolling torque is capped at ``mu_r R* F_n`` (R* = R/2 between equal
-    spheres), half EDEM's type-A torque for the same coefficient. Seed 002's sensitivity
-    study with Table 1's values is ``studies/specs/limestone-sensitivity.toml``; Table 1's set
-    is ``limestone_powder().replace(friction=0.24, rolling_friction=0.05,
-    wall_rolling_friction=0.05)``. The poured bulk density of the calibrated spheres is
-    1205 kg/m3 (solid fraction 0.61), within 3 % of Table 1's 1170, so the solid density stays.
+def _pair(value: Any, where: str) -> tuple[str, str]:
+    if not (isinstance(value, list) and len(value) == 2 and all(isinstance(v, str) for v in value)):
+        raise ValueError(f"{where} pair must be two names, got {value!r}")
+    return value[0], value[1]
 
-    Not in seed 002 (which found restitution and rolling resistance hardly change the results,
-    its Figs. 3d-f and 4d-e), chosen and documented here:
 
-    * particle Young's modulus 20 GPa and Poisson ratio 0.25: limestone in the Chung & Ooi
-      (2011) DEM benchmark (issue 3); presets reduce the stiffness.
-    * restitution 0.5 (particle-particle and particle-wall), constant-torque rolling model
-      (EDEM 2019's standard one): generic assumptions.
-    * wall: structural steel defaults (see :class:`WallMaterial`).
-    """
-    name = "limestone-powder"
-    return BulkMaterial(
-        name=name,
-        phases=(
-            Phase(name, radius=3.0e-3, density=1980.0, youngs_modulus=2.0e10, poisson_ratio=0.25),
-        ),
-        contacts=(
-            Contact(name, name, restitution=0.5, friction=0.5, rolling_friction=0.4),
-            Contact(name, "steel", restitution=0.5, friction=0.44, rolling_friction=0.4),
-        ),
-        wall=_steel_wall(),
-        cohesion_model=None,
-        rolling_model="constant-torque",
-        bulk_density=1170.0,
-        angle_of_repose_deg=36.4,
-        # DIN 15262 class of lime and cement (limestone powder is not named in the tables; a
-        # fine mineral powder like them: our reading)
-        progress_resistance=PROGRESS_RESISTANCE_CLASSES["abrasive"],
-        coarse_graining=None,
-        source="seed 002 Table 1 (density, radius, external friction, bulk density, angle of "
-        "repose; particle friction and rolling friction calibrated on its angle of repose)",
-        notes="particle friction 0.5 and rolling friction 0.4 (both pairs) calibrated on Table "
-        "1's 36.4 deg angle of repose instead of its internal friction 0.24 (a 19.8 deg heap "
-        "here); not in seed 002: E 20 GPa and nu 0.25 (limestone, Chung & Ooi 2011), "
-        "restitution 0.5, wall = structural steel defaults",
+@functools.cache
+def _read(name: str) -> dict[str, Any]:
+    """The parsed TOML of one catalogue material (cached; never handed out)."""
+    with (CATALOGUE / f"{name}.toml").open("rb") as f:
+        return tomllib.load(f)
+
+
+@functools.cache
+def _index() -> tuple[str, ...]:
+    with (CATALOGUE / "index.toml").open("rb") as f:
+        listed = tuple(tomllib.load(f)["materials"])
+    files = sorted(p.stem for p in CATALOGUE.glob("*.toml") if p.stem != "index")
+    if sorted(listed) != files:
+        raise RuntimeError(
+            f"the material catalogue {CATALOGUE} is inconsistent: index.toml lists "
+            f"{sorted(listed)}, the folder holds {files}"
+        )
+    return listed
+
+
+def _build(name: str) -> tuple[BulkMaterial, _BatchTimeCohesion | None]:
+    """The material of ``catalogue/<name>.toml`` and its batch-time law, if it has one."""
+    where = f"{name}.toml"
+    raw = _fields(_read(name), _TOP_KEYS, where)
+    if raw["name"] != name:
+        raise ValueError(f"{where} name must be the file's name {name!r}, got {raw['name']!r}")
+    wall = WallMaterial(**_fields(raw.get("wall", {}), _WALL_KEYS, f"{where} [wall]"))
+    phases = tuple(
+        Phase(**_fields(table, _PHASE_KEYS, f"{where} [[phases]] {i}"))
+        for i, table in enumerate(raw["phases"])
     )
+    contacts = []
+    for i, table in enumerate(raw["contacts"]):
+        fields = _fields(table, _CONTACT_KEYS, f"{where} [[contacts]] {i}")
+        first, second = _pair(fields.pop("pair"), f"{where} [[contacts]] {i}")
+        contacts.append(Contact(first, second, **fields))
+    references = tuple(
+        Reference(**_fields(table, _REFERENCE_KEYS, f"{where} [[references]] {i}"))
+        for i, table in enumerate(raw["references"])
+    )
+    cohesion_model = None if raw["cohesion_model"] == "none" else raw["cohesion_model"]
+    if "progress_resistance_class" in raw:
+        klass = raw["progress_resistance_class"]
+        if klass not in PROGRESS_RESISTANCE_CLASSES:
+            raise ValueError(
+                f"{where} progress_resistance_class must be one of "
+                f"{', '.join(PROGRESS_RESISTANCE_CLASSES)}, got {klass!r}"
+            )
+        progress_resistance = PROGRESS_RESISTANCE_CLASSES[klass]
+    else:
+        progress_resistance = DEFAULT_PROGRESS_RESISTANCE
+    material = BulkMaterial(
+        name=name,
+        phases=phases,
+        contacts=tuple(contacts),
+        wall=wall,
+        cohesion_model=cohesion_model,
+        rolling_model=raw["rolling_model"],
+        bulk_density=raw.get("bulk_density"),
+        angle_of_repose_deg=raw.get("angle_of_repose_deg"),
+        progress_resistance=progress_resistance,
+        coarse_graining=raw.get("coarse_graining"),
+        source=raw["source"],
+        notes=raw.get("notes", ""),
+        references=references,
+    )
+    law = None
+    if "batch_time" in raw:
+        fields = _fields(raw["batch_time"], _BATCH_TIME_KEYS, f"{where} [batch_time]")
+        energies = []
+        for i, table in enumerate(fields.pop("surface_energy")):
+            entry = f"{where} [[batch_time.surface_energy]] {i}"
+            entry_fields = _fields(table, _BATCH_TIME_ENERGY_KEYS, entry)
+            pair = _pair(entry_fields["pair"], entry)
+            material.contact(*pair)  # the pair must be one of the material's
+            value = _non_negative(entry_fields["at_reference"], f"{entry} at_reference")
+            energies.append((pair, value))
+        law = _BatchTimeCohesion(**fields, at_reference=tuple(energies))
+    return material, law
+
+
+def names() -> tuple[str, ...]:
+    """Names of the catalogue materials, in the order of ``catalogue/index.toml``.
+
+    Returns
+    -------
+    tuple of str
+    """
+    return _index()
+
+
+def get(name: str) -> BulkMaterial:
+    """The catalogue material called ``name``, as its TOML file gives it.
+
+    Parameters
+    ----------
+    name : str
+        One of :func:`names`: "limestone-powder", "concrete", "alumina-abrasive",
+        "fine-powder".
+
+    Returns
+    -------
+    BulkMaterial
+
+    Raises
+    ------
+    ValueError
+        If ``name`` is not a catalogue material (the message lists the known ones).
+    """
+    if not isinstance(name, str) or name not in _index():
+        raise ValueError(f"material must be one of {', '.join(_index())}, got {name!r}")
+    return _build(name)[0]
 
 
 def concrete(batch_time_min: float | None = None) -> BulkMaterial:
     """Fresh concrete as gravel + mortar (seeds 000 and 001), optionally at a batch time.
 
-    Particle and contact parameters -- seed 001 Table 4 ("concrete material particle
-    properties", the same group's model of the seed 000 concrete), which agrees with seed 000's
-    measured Tables 2-5:
+    Without a batch time this is ``get("concrete")``, whose cohesion is seed 001 Table 4's
+    (JKR 3.8 J/m2 mortar-mortar, 2.5 J/m2 mortar-steel). With one, the pairs listed in the
+    catalogue file's ``[batch_time]`` table get the surface energy
 
-    * gravel: DEM particle size 10 mm, density 2591 kg/m3 (seed 000 Table 2), Poisson ratio
-      0.35, shear modulus 2e10 Pa (so E = 2 G (1 + nu) = 5.4e10 Pa); bulk density 1425 kg/m3
-      (seed 000 Table 2).
-    * mortar: size 5 mm, density 3210 kg/m3, Poisson ratio 0.4, shear modulus 2e10 Pa
-      (E = 5.6e10 Pa); bulk density 1835 kg/m3.
-      The sizes are diameters (seed 000 section 3.1: "5 mm spherical particles"; gravel sieve
-      mean 12.5 mm), so the DEM radii are 5 mm and 2.5 mm.
-    * wall: steel, shear modulus 7.8e10 Pa, Poisson ratio 0.3 (E = 2.028e11 Pa), density
-      7850 kg/m3 (seed 001 Table 4); Archard defaults as :class:`WallMaterial`.
-    * restitution gravel-gravel 0.05, gravel-mortar 0.04, mortar-mortar 0.01, mortar-steel 0.01,
-      gravel-steel 0.1 (seed 000 Table 3, seed 001 Table 4).
-    * static friction 0.47, 0.52, 0.25, 0.18, 0.43 (seed 000 Table 4, seed 001 Table 4).
-    * rolling friction 0.1, 0.13, 0.08, 0.06, 0.08 (seed 000 Table 5 and section 4.1, where the
-      gravel values 0.1 / 0.08 were re-calibrated on the angle of repose; seed 001 Table 4).
-    * JKR cohesion ("cohesion coefficient", J/m2): mortar-mortar 3.8, mortar-steel 2.5 (seed 001
-      Table 4); gravel is non-cohesive (seed 000 section 2), so gravel-gravel, gravel-mortar and
-      gravel-steel are 0 (no seed gives a gravel-mortar value).
-    * count ratio gravel : mortar = 8110 : 59260 (seed 001 section 3.1).
-    * rolling model: constant directional torque, ``M = mu_r f_n omega_hat`` (seed 000 Table 1).
+        gamma(t) = gamma(t_ref) * (t / t_ref)**exponent
 
-    Batch time (``batch_time_min`` given): seed 000 calibrates the mortar cohesion on the
-    V-funnel at each batch time (its Figure 12) and says it rises with batch time, the
-    particle-particle value with the steeper gradient, but prints the fitted time function only
-    as a figure. What the text gives is (a) the calibrated pair at T_rest = 5 min,
-    particle-particle 0.25 J/m2 and particle-wall 0.15 J/m2 (section 4.2), and (b) power-law
-    fits of the cohesion-driven conveyor responses against batch time x (min), valid below
-    55 min (section 4.3.2): mass flow 0.646 x**-0.185 and driving power 5.416 x**0.343. This
-    function therefore uses
-
-        gamma_mm(t) = 0.25 J/m2 * (t / 5 min)**0.343
-        gamma_ms(t) = 0.15 J/m2 * (t / 5 min)**0.343
-
-    i.e. the seed's calibrated 5-minute values, carried to other batch times with the exponent
-    of the seed's driving-power law -- the assumption being that the cohesive resistance the
-    screw overcomes grows in proportion to the surface energy (the JKR pull-off force is
-    proportional to it). It is monotone, exact at the seed's batch time (5 min), and gives the
-    particle-particle value the larger absolute gradient (0.25 > 0.15 prefactor) as the seed
-    says. It is a documented model, not a fit to Figure 12's points, which are not available.
-    Note the seed 001 Table 4 values (3.8 / 2.5, no batch time stated) are a separate
-    calibration about 15 times higher and are not on this curve; ``concrete()`` without a batch
-    time returns them. Everything else is the same as without a batch time.
+    with seed 000's calibrated values at ``t_ref = 5 min`` (0.25 and 0.15 J/m2) and the exponent
+    of its driving-power law against batch time (0.343); ``catalogue/concrete.toml`` gives the
+    reasoning and the sources. Everything else is the same as without a batch time.
 
     Parameters
     ----------
@@ -1119,252 +1225,23 @@ def concrete(batch_time_min: float | None = None) -> BulkMaterial:
     ValueError
         If ``batch_time_min`` is outside (0, 55].
     """
-    steel = _steel_wall(
-        youngs_modulus=_scaling.youngs_modulus_from_shear(7.8e10, 0.3),
-        poisson_ratio=0.3,
-        density=7850.0,
-        source="seed 001 Table 4 (steel: shear modulus 7.8e10 Pa, nu 0.3, 7850 kg/m3); Archard "
-        "k 7e-3 and H 1.824e9 Pa defaults (Archard & Hirst 1956, mild steel)",
-    )
-    n_gravel, n_mortar = 8110, 59260
-    gravel = Phase(
-        "gravel",
-        radius=5.0e-3,
-        density=2591.0,
-        youngs_modulus=_scaling.youngs_modulus_from_shear(2.0e10, 0.35),
-        poisson_ratio=0.35,
-        count_fraction=n_gravel / (n_gravel + n_mortar),
-        bulk_density=1425.0,
-    )
-    mortar = Phase(
-        "mortar",
-        radius=2.5e-3,
-        density=3210.0,
-        youngs_modulus=_scaling.youngs_modulus_from_shear(2.0e10, 0.4),
-        poisson_ratio=0.4,
-        count_fraction=n_mortar / (n_gravel + n_mortar),
-        bulk_density=1835.0,
-    )
+    material, law = _build("concrete")
     if batch_time_min is None:
-        gamma_mm, gamma_ms = 3.8, 2.5
-        variant = ""
-        cohesion_source = "JKR 3.8 / 2.5 J/m2 (seed 001 Table 4)"
-    else:
-        t = _finite(batch_time_min, "batch_time_min")
-        if not 0.0 < t <= CONCRETE_MAX_BATCH_TIME_MIN:
-            raise ValueError(
-                f"batch_time_min must be in (0, {CONCRETE_MAX_BATCH_TIME_MIN:g}] min (seed 000's "
-                f"fits hold below 55 min), got {batch_time_min!r}"
-            )
-        growth = (t / CONCRETE_REFERENCE_BATCH_TIME_MIN) ** CONCRETE_COHESION_EXPONENT
-        gamma_mm = CONCRETE_REFERENCE_SURFACE_ENERGY_MORTAR * growth
-        gamma_ms = CONCRETE_REFERENCE_SURFACE_ENERGY_MORTAR_WALL * growth
-        variant = f"batch_time_min={t:g}"
-        cohesion_source = (
-            "JKR (0.25, 0.15 J/m2) * (t / 5 min)**0.343 (seed 000 section 4.2 values at 5 min, "
-            "exponent of the seed 000 section 4.3.2 power law)"
+        return material
+    t = _finite(batch_time_min, "batch_time_min")
+    if not 0.0 < t <= law.max_min:
+        raise ValueError(
+            f"batch_time_min must be in (0, {law.max_min:g}] min ({law.basis}), "
+            f"got {batch_time_min!r}"
         )
-    return BulkMaterial(
-        name="concrete",
-        phases=(gravel, mortar),
-        contacts=(
-            Contact("gravel", "gravel", restitution=0.05, friction=0.47, rolling_friction=0.1),
-            Contact("gravel", "mortar", restitution=0.04, friction=0.52, rolling_friction=0.13),
-            Contact(
-                "mortar",
-                "mortar",
-                restitution=0.01,
-                friction=0.25,
-                rolling_friction=0.08,
-                surface_energy=gamma_mm,
-            ),
-            Contact(
-                "mortar",
-                "steel",
-                restitution=0.01,
-                friction=0.18,
-                rolling_friction=0.06,
-                surface_energy=gamma_ms,
-            ),
-            Contact("gravel", "steel", restitution=0.1, friction=0.43, rolling_friction=0.08),
-        ),
-        wall=steel,
-        cohesion_model="jkr",
-        rolling_model="constant-torque",
-        bulk_density=None,
-        angle_of_repose_deg=None,
-        coarse_graining=1.0,
-        source="seed 001 Table 4 and seed 000 Tables 2-5 (phases, pair coefficients, steel); "
-        f"count ratio 8110:59260 (seed 001 section 3.1); {cohesion_source}",
-        notes="sizes read as diameters (seed 000 section 3.1); gravel pairs non-cohesive (seed "
-        "000 section 2); the mixture's bulk density and angle of repose are not given (gravel "
-        "alone: bulk 1425 kg/m3, repose 17.6 deg measured, seed 000 section 4.1; mortar alone: "
-        "bulk 1835 kg/m3)",
-        variant=variant,
+    growth = (t / law.reference_min) ** law.exponent
+    energies = {frozenset(pair): value * growth for pair, value in law.at_reference}
+    contacts = tuple(
+        dataclasses.replace(c, surface_energy=energies[frozenset(c.key)])
+        if frozenset(c.key) in energies
+        else c
+        for c in material.contacts
     )
-
-
-def alumina_abrasive() -> BulkMaterial:
-    """Alumina abrasive powder of seed 004 (Table 1).
-
-    From seed 004 Table 1: particle density 3490 kg/m3 (calibrated), mean particle diameter
-    150 um with coarse-graining factor 18 (so the DEM particles are 2.7 mm across, radius
-    1.35 mm), Young's modulus 2.8e8 Pa (already reduced, after Lommen et al.), Poisson ratio 0.4,
-    sliding friction particle-particle 0.55 and particle-wall 0.6, rolling friction 0.1 / 0.1,
-    restitution 0.44 / 0.50, bulk density 1780 kg/m3 (measured); wall: density 7800 kg/m3,
-    Young's modulus 1e10 Pa (reduced), Poisson ratio 0.3. Rolling friction model C (seed 004
-    section 2.1), i.e. the engine's "epsd". No cohesion (seed 004 section 2.3: the powder showed
-    no significant cohesion).
-
-    Not in seed 004: the three size classes of its Figure 3 (the table is an image), so one
-    size, the mean, is used; the angle of repose value; the Archard coefficient (seed 004 used
-    an uncalibrated literature value) -- steel defaults of :class:`WallMaterial`.
-    """
-    name = "alumina-abrasive"
-    wall = _steel_wall(
-        density=7800.0,
-        youngs_modulus=1.0e10,
-        poisson_ratio=0.3,
-        source="seed 004 Table 1 (structural steel, reduced modulus 1e10 Pa, 7800 kg/m3, nu "
-        "0.3); Archard k 7e-3 and H 1.824e9 Pa defaults (Archard & Hirst 1956, mild steel)",
+    return dataclasses.replace(
+        material, contacts=contacts, source=law.source, variant=f"batch_time_min={t:g}"
     )
-    return BulkMaterial(
-        name=name,
-        phases=(
-            Phase(
-                name,
-                radius=0.5 * 150e-6 * 18,
-                density=3490.0,
-                youngs_modulus=2.8e8,
-                poisson_ratio=0.4,
-            ),
-        ),
-        contacts=(
-            Contact(name, name, restitution=0.44, friction=0.55, rolling_friction=0.1),
-            Contact(name, "steel", restitution=0.50, friction=0.6, rolling_friction=0.1),
-        ),
-        wall=wall,
-        cohesion_model=None,
-        rolling_model="epsd",
-        bulk_density=1780.0,
-        angle_of_repose_deg=None,
-        # DIN 15262 class of abrasive fine materials (cement, sand, ash); alumina is not named in
-        # the tables: our reading, by its abrasiveness
-        progress_resistance=PROGRESS_RESISTANCE_CLASSES["abrasive"],
-        coarse_graining=18.0,
-        source="seed 004 Table 1 (particle, contact and geometry parameters); rolling model C "
-        "(seed 004 section 2.1)",
-        notes="one size (the 150 um mean x 18) instead of Figure 3's three classes; Archard "
-        "coefficient and hardness: steel defaults",
-    )
-
-
-def fine_powder() -> BulkMaterial:
-    """Adhesive fine powder of seed 003 (Table 1) with the constant adhesion model (eq. 11).
-
-    From seed 003 Table 1: DEM particle radius 0.724 mm (coarse graining ratio 10, section 2.4),
-    particle density 712 kg/m3, Young's modulus 18 GPa, Poisson ratio 0.3, sliding friction
-    particle-particle 0.7 and particle-wall 0.35, rolling friction 0.7 / 0.35 (the table prints
-    the same numbers for sliding and rolling friction; they are taken as printed), restitution
-    0.83 / 0.8; geometry: density 7850 kg/m3, Young's modulus 210 GPa, Poisson ratio 0.3.
-    Cohesion: constant adhesion, force ``f_adh g min(m_i, m_j)`` while the gap is below
-    ``delta_adh`` (eq. 11).
-
-    Not in seed 003, chosen and documented here: the adhesion parameters (the seed re-calibrated
-    them on the enlarged particles but prints no values, and calls the powder's adhesion
-    "relatively low"): ``adhesion_fraction = 1`` (adhesive force equal to the smaller
-    particle's weight, a single-particle Bond number of 1 -- the onset of cohesive behaviour)
-    and ``adhesion_distance = 0.05 r = 36.2 um``, the same for particle-wall contacts. The
-    rolling model (seed 003 does not name it; "epsd", as seed 004 in the same code). Bulk
-    density and angle of repose are not given. Archard: steel defaults of
-    :class:`WallMaterial`.
-    """
-    name = "fine-powder"
-    radius = 0.000724
-    distance = DEFAULT_ADHESION_DISTANCE_RATIO * radius
-    wall = _steel_wall(
-        density=7850.0,
-        youngs_modulus=2.1e11,
-        poisson_ratio=0.3,
-        source="seed 003 Table 1 (geometry: 7850 kg/m3, E 210 GPa, nu 0.3); Archard k 7e-3 and "
-        "H 1.824e9 Pa defaults (Archard & Hirst 1956, mild steel)",
-    )
-    return BulkMaterial(
-        name=name,
-        phases=(
-            Phase(name, radius=radius, density=712.0, youngs_modulus=1.8e10, poisson_ratio=0.3),
-        ),
-        contacts=(
-            Contact(
-                name,
-                name,
-                restitution=0.83,
-                friction=0.7,
-                rolling_friction=0.7,
-                adhesion_fraction=1.0,
-                adhesion_distance=distance,
-            ),
-            Contact(
-                name,
-                "steel",
-                restitution=0.8,
-                friction=0.35,
-                rolling_friction=0.35,
-                adhesion_fraction=1.0,
-                adhesion_distance=distance,
-            ),
-        ),
-        wall=wall,
-        cohesion_model="adhesion",
-        rolling_model="epsd",
-        bulk_density=None,
-        angle_of_repose_deg=None,
-        coarse_graining=10.0,
-        source="seed 003 Table 1 (particle, contact and geometry parameters), eq. 11 (constant "
-        "adhesion), section 2.4 (coarse graining ratio 10)",
-        notes="adhesion_fraction 1.0 and adhesion_distance 0.05 r assumed (seed 003 gives no "
-        "values); rolling model 'epsd' assumed; Archard: steel defaults",
-    )
-
-
-_LIBRARY = {
-    "limestone-powder": limestone_powder,
-    "concrete": concrete,
-    "alumina-abrasive": alumina_abrasive,
-    "fine-powder": fine_powder,
-}
-
-
-def names() -> tuple[str, ...]:
-    """Names of the library materials, in seed order of the issue.
-
-    Returns
-    -------
-    tuple of str
-    """
-    return tuple(_LIBRARY)
-
-
-def get(name: str) -> BulkMaterial:
-    """The library material called ``name``.
-
-    Parameters
-    ----------
-    name : str
-        One of :func:`names`: "limestone-powder", "concrete", "alumina-abrasive",
-        "fine-powder".
-
-    Returns
-    -------
-    BulkMaterial
-
-    Raises
-    ------
-    ValueError
-        If ``name`` is not a library material (the message lists the known ones).
-    """
-    try:
-        factory = _LIBRARY[name]
-    except (KeyError, TypeError):
-        raise ValueError(f"material must be one of {', '.join(_LIBRARY)}, got {name!r}") from None
-    return factory()

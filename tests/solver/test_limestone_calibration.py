@@ -2,7 +2,7 @@
 
 Table 1 gives the angle of repose (36.4 deg) and the bulk density (1170 kg/m3) of the powder
 its DEM set was calibrated on. The library entry's particle and rolling friction were
-calibrated here on that angle (solver.materials.limestone_powder); these two virtual tests
+calibrated here on that angle (solver/catalogue/limestone-powder.toml); these two virtual tests
 check the calibration with the engine: a poured quasi-2D heap of the 3 mm spheres and a pour
 into a laterally periodic box, both at the stiffness the quick preset gives the seed 002 screw
 (E 6.5e7 Pa). About 80 s each on one thread.
