@@ -1,6 +1,7 @@
 """Test data typed once from the seed papers (/work/shared/seeds/), for every test folder.
 
-Import as ``from seed_data import ...`` (tests/conftest.py puts tests/ on sys.path).
+Import as ``from seed_data import ...`` (pytest's ``pythonpath`` setting in pyproject.toml puts
+tests/ on sys.path).
 """
 
 import numpy as np
