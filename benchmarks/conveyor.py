@@ -1,6 +1,6 @@
 """Conveyor benchmark: wall time of one design point, and quick vs a stiffer, finer-step variant.
 
-``python -m benchmarks.conveyor`` runs the issue-5 budget case -- the seed 004 screw (D 77.5 mm,
+``python -m benchmarks.conveyor`` runs the ``quick`` budget case -- the seed 004 screw (D 77.5 mm,
 d 27.5 mm, pitch 82.5 mm, clearance 6 mm, 1000 mm, alumina abrasive) at 200 rpm, full mode,
 ``quick`` fidelity -- on one numba thread and prints one JSON line: wall time (total, engine,
 compile/cache load, setup), steps, particles, mass flow and power with their errors.

@@ -3,8 +3,8 @@
 from __future__ import annotations
 
 # Largest allowed deviation of any mesh from the true surface, as a fraction of the screw
-# diameter. Issue 2 requires the flight to deviate from the true helicoid by at most 0.5% of D;
-# the same bound is applied to the shaft, rim and housing circles.
+# diameter. The flight may deviate from the true helicoid by at most 0.5% of D (the geometry's
+# accuracy requirement); the same bound is applied to the shaft, rim and housing circles.
 DEFAULT_MESH_TOLERANCE = 0.005
 
 # Upper limit accepted for `mesh_tolerance`. 5% of D (2 mm on an 80 mm screw) is about the size of

@@ -56,7 +56,7 @@ class ScrewConveyor:
         radius (the trough is then as deep below the axis as its sides are tall above it).
     mesh_tolerance : float, optional
         Largest deviation of the meshes from the true surfaces as a fraction of D, in
-        (0, 0.05]; default 0.005 (0.5% of D, the issue-2 requirement).
+        (0, 0.05]; default 0.005 (0.5% of D, `geometry._config.DEFAULT_MESH_TOLERANCE`).
     segments_per_turn : int, optional
         Explicit helix/circle sampling per turn; must meet `mesh_tolerance`. Default: the
         coarsest that does, and at least 48 (`geometry._config.MIN_SEGMENTS_PER_TURN`).

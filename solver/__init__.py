@@ -7,17 +7,17 @@ _configure_kernel_cache()
 
 # isort: split
 
-# DEM engine core (issue 3)
+# DEM engine core
 from ._properties import Interaction, Material  # noqa: E402, F401
 from ._simulation import RunReport, Simulation, SimulationError, Wall  # noqa: E402, F401
 from .regions import Annulus, Box, Cylinder  # noqa: E402, F401
 
 # isort: split
-# mesh walls, wall loads, flux planes (issue 4)
+# mesh walls, wall loads, flux planes; the bulk-material model and catalogue
 from . import materials  # noqa: E402, F401
 from ._mesh_walls import FluxPlane  # noqa: E402, F401
 from .materials import BulkMaterial  # noqa: E402, F401
 
 # isort: split
-# screw-conveyor scenario (issue 5)
+# screw-conveyor scenario
 from .conveyor import ConveyorResult, simulate_conveyor  # noqa: E402, F401

@@ -14,7 +14,7 @@ procedures put it in:
     ``settle_time`` and the pour resumes, at most ``fill_rounds`` times; then (or once the mass
     is in) one more ``settle_time``, and the screw starts.
 ``"frictionless"``
-    The procedure of earlier versions: the bed is placed bottom-up on the loose lattice and
+    A frictionless settle: the bed is placed bottom-up on the loose lattice and
     settled without sliding and rolling friction (cohesion and restitution kept) in up to
     ``fill_rounds`` rounds, the screw turning, and the material's friction returns for one more
     ``settle_time``. A frictionless bed packs denser than a poured one and takes more mass into
@@ -61,7 +61,8 @@ POUR_RATE = 0.22
 POUR_DROP_DIAMETERS = 20.0
 
 #: Largest relative difference between the bed's bulk density at the start of measurement and
-#: the material's measured bulk density before a RuntimeWarning (the issue's 3 %).
+#: the material's measured bulk density before a RuntimeWarning (3 %, the band docs/validation.md
+#: holds the periodic bed to).
 DENSITY_TOLERANCE = 0.03
 
 #: Fewest largest-parcel diameters across the channel depth (housing radius - shaft radius) for

@@ -1,7 +1,7 @@
 """Scaling laws for DEM materials: coarse graining, stiffness reduction, Hertz and Rayleigh times.
 
 Pure functions, SI units. Each law names its source. The contact law they assume is the one the
-engine implements (issue 3): Hertz normal force ``F = 4/3 E* sqrt(R*) delta**1.5`` with
+engine implements: Hertz normal force ``F = 4/3 E* sqrt(R*) delta**1.5`` with
 ``1/E* = (1 - nu_1**2)/E_1 + (1 - nu_2**2)/E_2``, ``1/R* = 1/R_1 + 1/R_2`` and
 ``1/m* = 1/m_1 + 1/m_2`` (a wall has infinite radius and mass).
 

@@ -43,7 +43,7 @@ _LAZY = {
     "write_standard_plots": "._plots",
     "display_name": "._plots",
     "axis_label": "._plots",
-    # desirability optimisation and confirmation runs (issue 8)
+    # desirability optimisation and confirmation runs
     "Goal": "._desirability",
     "Maximize": "._desirability",
     "Minimize": "._desirability",
