@@ -309,6 +309,10 @@ def _finish(spec, analysis, confirmation, store, out_dir: Path, *, reuse: bool) 
         out_dir,
         high_points=_high_frame(spec, store),
         selection=stored_selection(store) if spec.multifidelity is not None else None,
+        wall_regions=store.wall_regions_frame(None),
+        confirmation_key=(
+            _confirmation_point(spec, analysis)[0] if confirmation is not None else None
+        ),
     )
     key_file.write_text(key + "\n", encoding="utf-8")
     return written

@@ -36,6 +36,8 @@ def write_report(
     *,
     high_points: pd.DataFrame | None = None,
     selection=None,
+    wall_regions: pd.DataFrame | None = None,
+    confirmation_key: str | None = None,
 ) -> Path:
     """Write `out_dir/report.html` and its figures; returns the report path.
 
@@ -53,6 +55,11 @@ def write_report(
         A multi-fidelity study's high points (`RunStore.points_frame("high")`).
     selection : studies._multifidelity_study.HighSelection, optional
         Its recorded high-point selection.
+    wall_regions : DataFrame, optional
+        Every finished point's screw loads per pitch and surface class
+        (`RunStore.wall_regions_frame(None)`), for the "Where the screw wears" section.
+    confirmation_key : str, optional
+        The store key of the confirmation run shown in `confirmation`.
     """
     out_dir = Path(out_dir)
     figures = out_dir / "figures"
@@ -75,6 +82,8 @@ def write_report(
         _response(doc, spec, analysis.fits[response.name], figures, analysis, flags)
     _optimisation(doc, spec, analysis, figures)
     _confirmation(doc, spec, analysis, confirmation)
+    if wall_regions is not None:
+        _wear(doc, spec, wall_regions, points, confirmation_key, figures)
     _metadata(doc, spec, points, study_row)
     return doc.write(out_dir / "report.html")
 
@@ -744,6 +753,29 @@ def _confirmation(
         caption=f"Predicted versus simulated ({confirmation.level:.0%} prediction interval "
         "pi_lower to pi_upper; error % = |simulated - predicted| / |predicted|)",
     )
+
+
+def _wear(doc, spec: StudySpec, wall_regions: pd.DataFrame, points: pd.DataFrame,
+          confirmation_key: str | None, figures: Path) -> None:  # fmt: skip
+    """The "Where the screw wears" section: each fidelity level's points, and the per-pitch
+    loads of the confirmation run (else the first centre point)."""
+    from studies._wear_report import wear_section
+
+    roles = wall_regions["role"] if len(wall_regions) else pd.Series(dtype=str)
+    levels = [(spec.fidelity, wall_regions[roles == "design"], resolution_flags(spec))]
+    if spec.multifidelity is not None:
+        high = spec.multifidelity.high
+        levels.append((high, wall_regions[roles == "high"], resolution_flags(spec, high)))
+    keys = wall_regions["key"] if len(wall_regions) else pd.Series(dtype=str)
+    detail, label = None, ""
+    if confirmation_key is not None and (keys == confirmation_key).any():
+        detail, label = wall_regions[keys == confirmation_key], "the confirmation run"
+    elif "point_type" in points:
+        centres = points[(points["point_type"] == "center") & (points["status"] == "done")]
+        if len(centres):
+            detail = wall_regions[keys == str(centres["key"].iloc[0])]
+            label = f"the centre point (design point {int(centres['design_index'].iloc[0])})"
+    wear_section(doc, levels, figures, detail=detail, detail_label=label)
 
 
 def _metadata(doc: HtmlDocument, spec: StudySpec, points: pd.DataFrame, study_row: dict) -> None:

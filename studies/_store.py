@@ -408,6 +408,25 @@ class RunStore:
             records.append(record)
         return pd.DataFrame.from_records(records)
 
+    def wall_regions_frame(self, role: str | None = "design") -> pd.DataFrame:
+        """The screw's loads per pitch and surface class of every finished point, one row per
+        (point, pitch, surface): ``key``, ``role``, ``design_index`` and the columns of
+        `solver._wall_regions.region_table` (area m2, torque N m, shear_power W, shear_intensity
+        W/m2, ...). Empty when no stored result carries them (e.g. a non-DEM evaluator)."""
+        query = "SELECT key, role, design_index, result FROM points WHERE status = 'done'"
+        args: tuple = ()
+        if role is not None:
+            query += " AND role = ?"
+            args = (role,)
+        query += " ORDER BY role, design_index"
+        rows = []
+        for row in self._db.execute(query, args):
+            result = json.loads(row["result"]) if row["result"] else {}
+            cells = (result.get("details") or {}).get("wall_regions") or []
+            ids = {"key": row["key"], "role": row["role"], "design_index": row["design_index"]}
+            rows.extend({**ids, **cell} for cell in cells)
+        return pd.DataFrame.from_records(rows)
+
     @contextlib.contextmanager
     def _snapshot(self):
         """A read transaction: every SELECT inside sees the same committed state."""

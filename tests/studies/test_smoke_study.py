@@ -117,6 +117,7 @@ SECTIONS = (
     "Regression equation in natural units",
     "Optimisation",
     "Confirmation run",
+    "Where the screw wears",
     "Run metadata",
 )
 
@@ -350,6 +351,11 @@ def test_full_smoke_study_with_confirmation_on_the_real_solver(tmp_path):
     simulated = float(rows["mass_flow"]["simulated"])
     assert simulated == pytest.approx(confirmation["mass_flow"], rel=1e-5)
     assert math.isfinite(float(rows["mass_flow"]["rel_error_pct"]))
+    # where the wear is: one most-worn surface per design point, and the per-pitch figure
+    wear = {r["surface"]: r for r in _table(page, "Per surface class over the")}
+    assert sum(int(r["most worn at (points)"]) for r in wear.values()) == len(design)
+    assert sum(float(r["area [%]"]) for r in wear.values()) == pytest.approx(100.0, abs=1e-3)
+    assert "Shear intensity per pitch and surface class at the confirmation run" in page
     # seed 002 Fig. 4c: the drive power rises with the wall friction (least squares on the store)
     X = np.column_stack([np.ones(len(design)), design["speed_rpm"], design["wall_friction"]])
     beta, *_ = np.linalg.lstsq(X, design["power"].to_numpy(float), rcond=None)
