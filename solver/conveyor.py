@@ -146,12 +146,13 @@ class ConveyorResult:
         Particles in the domain at the end.
     timeseries : pandas.DataFrame
         One row per sample: t, mass_flow, torque and power (the engine's instantaneous screw
-        load on the simulated section, not scaled to the length), kinetic_energy, holdup_mass,
-        n_particles, max_overlap_ratio, axial_speed_ratio and corotation (the bed's mean axial
-        speed over the flight's p n, and its rotation about the axis over the screw's:
+        load on the simulated section, not scaled to the length), kinetic_energy, holdup_mass
+        (and holdup_pitch_<k>, the mass whose centres lie in pitch k), n_particles,
+        max_overlap_ratio, axial_speed_ratio and corotation (the bed's mean axial speed
+        over the flight's p n, and its rotation about the axis over the screw's:
         ``volumetric_efficiency`` falls short of the fill by these), mass_flow_<tag> per
-        tracer tag (plus
-        mass_flow_momentum in periodic mode, outlet_mass and inserted_mass in full mode).
+        tracer tag (plus mass_flow_momentum in periodic mode, outlet_mass and inserted_mass
+        in full mode).
     revolutions : pandas.DataFrame
         One row per revolution: the batch values the responses are averaged from, with
         ``length_factor`` (whole-length over simulated torque, from the developed pitches) and
@@ -167,7 +168,9 @@ class ConveyorResult:
         The resolved fidelity (coarse graining, stiffness, dt, limits, window) and engine setup.
     details : dict
         Everything else: theoretical capacity, steady window, mass balance, overlaps, timing,
-        the steady means (with ``_stderr``) of axial_speed_ratio and corotation, and
+        the steady means (with ``_stderr``) of axial_speed_ratio and corotation,
+        ``pitch_fill`` and ``pitch_fill_stderr`` (each simulated pitch's fill, pitch 0 at the
+        feed end), and
         ``power_standard``: the DIN 15262 terms (``progress``, ``no_load``, ``lift``,
         ``total``, ``material``, and their inputs) with the ``band`` (None without an
         estimate). In periodic mode also the fill and the bed's packing at the start of
@@ -747,6 +750,12 @@ class _ConveyorRun:
         """Fill fraction of the simulated free volume that ``mass`` (kg) makes at bulk density."""
         return mass / (self.free_volume * self.bulk_density)
 
+    def _pitch_fill(self, window_values: dict) -> list[float]:
+        """Each simulated pitch's fill fraction (of its share of the free volume, at bulk
+        density) from the window's means or standard errors of ``holdup_pitch_k``."""
+        n = self.regions.n_pitches
+        return [n * self._fill_of(window_values[f"holdup_pitch_{k}"]) for k in range(n)]
+
     def _fill(self):
         """Place the target mass: in periodic mode by the fill procedure
         (:func:`solver._periodic_fill.fill`, which measures the bed and warns); in full mode in
@@ -778,6 +787,13 @@ class _ConveyorRun:
                 RuntimeWarning,
                 stacklevel=4,
             )
+
+    def _pitch_holdup(self, x, masses) -> np.ndarray:
+        """(n_pitches,) mass (kg) whose centres lie in each simulated pitch (pitch k holds
+        ``k p <= x < (k + 1) p``; a centre beyond either end counts in the end pitch)."""
+        n = self.regions.n_pitches
+        index = np.clip(np.floor(x / self.conveyor.pitch).astype(int), 0, n - 1)
+        return np.bincount(index, weights=masses, minlength=n)
 
     def _in_column(self, positions) -> np.ndarray:
         if self.column is None:
@@ -814,13 +830,16 @@ class _ConveyorRun:
         axial, corotation = _conveyor_measure.bed_kinematics(
             pos, vel, masses, self.omega, self.conveyor.pitch
         )
+        in_screw = ~self._in_column(pos)
+        pitch_mass = self._pitch_holdup(pos[in_screw, 0], masses[in_screw])
         row = {
             "t": sim.time,
             "section_mass": self.counter.total_mass,
             "torque": drive_torque,
             "power": drive_torque * abs(self.omega),
             "kinetic_energy": sim.kinetic_energy(),
-            "holdup_mass": float(masses[~self._in_column(pos)].sum()),
+            "holdup_mass": float(pitch_mass.sum()),
+            **{f"holdup_pitch_{k}": float(m) for k, m in enumerate(pitch_mass)},
             "n_particles": int(ids.size),
             "max_overlap_ratio": overlap,
             "axial_speed_ratio": axial,
@@ -968,7 +987,8 @@ class _ConveyorRun:
         for name in self.tagger.names:
             col = frame[f"section_mass_{name}"].to_numpy()
             out[f"mass_flow_{name}"] = np.diff(col[::per][: n + 1]) / self.period
-        for key in ("torque", "kinetic_energy", "holdup_mass", *_BED_KINEMATICS):
+        pitch_keys = [f"holdup_pitch_{k}" for k in range(self.regions.n_pitches)]
+        for key in ("torque", "kinetic_energy", "holdup_mass", *pitch_keys, *_BED_KINEMATICS):
             values = frame[key].to_numpy()[1 : n * per + 1].reshape(n, per)
             out[key] = values.mean(axis=1)
         # torque and power: the screw's wall moment integrated over every step of the revolution
@@ -1037,6 +1057,8 @@ class _ConveyorRun:
             "bulk_density_source": self.bulk_density_source,
             "free_volume": self.free_volume,
             "section_x": self.section_x,
+            "pitch_fill": self._pitch_fill(m),
+            "pitch_fill_stderr": self._pitch_fill(e),
             "steady_start_time": window.start * self.period,
             "n_batches": window.n_batches,
             "revolutions_run": len(revolutions),

@@ -130,6 +130,21 @@ def test_full_smoke_conserves_mass_exactly(full):
     assert last["inserted_mass"] == pytest.approx(last["holdup_mass"] + last["outlet_mass"])
 
 
+def test_pitch_fills_add_up_to_the_fill_and_a_periodic_bed_is_even(periodic, full):
+    """Each pitch's fill is its holdup over its share of the free volume: their mean is the
+    run's fill; the two pitches of a periodic section hold the same bed within its noise."""
+    for res in (periodic, full):
+        fills = np.array(res.details["pitch_fill"])
+        assert fills.mean() == pytest.approx(res.fill_fraction, rel=1e-9)
+        last = res.timeseries.iloc[-1]
+        pitches = [last[f"holdup_pitch_{k}"] for k in range(fills.size)]
+        assert sum(pitches) == pytest.approx(last["holdup_mass"], rel=1e-12)
+    fills = np.array(periodic.details["pitch_fill"])
+    errors = np.array(periodic.details["pitch_fill_stderr"])
+    assert fills.size == 2
+    assert abs(fills[0] - fills[1]) < 4 * np.hypot(*errors) + 0.05 * fills.mean()
+
+
 def test_result_records_inputs_and_resolved_fidelity(full):
     d = full.to_dict()
     json.dumps(d)  # JSON-able
