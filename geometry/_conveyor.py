@@ -20,7 +20,8 @@ import numpy as np
 import pandas as pd
 import trimesh
 
-from geometry import _capacity, _config, _hopper, _mesh, _sections, _validate
+import _validation as _validate
+from geometry import _capacity, _config, _hopper, _mesh, _sections
 from geometry._sections import FreeSpace, Housing
 
 MESH_PARTS: tuple[str, ...] = ("flight", "shaft", "screw", "housing")

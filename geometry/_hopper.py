@@ -27,8 +27,8 @@ from dataclasses import asdict, dataclass
 import numpy as np
 import trimesh
 
+from _validation import finite, positive
 from geometry import _config, _mesh
-from geometry._validate import finite, positive
 
 #: Region code of the hopper wall triangles in ``mesh.face_attributes["region"]``.
 HOPPER_REGION = _mesh.REGIONS["hopper"]

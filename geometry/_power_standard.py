@@ -64,7 +64,7 @@ from __future__ import annotations
 import math
 from dataclasses import asdict, dataclass
 
-from geometry import _validate
+import _validation as _validate
 
 #: Standard gravity, m/s2 (the references' 367 = 3600 / 9.81 is the same to 0.03 %).
 STANDARD_GRAVITY = 9.80665

@@ -8,7 +8,7 @@ from typing import Literal, get_args
 
 import pandas as pd
 
-from geometry import _validate
+import _validation as _validate
 
 Housing = Literal["tube", "u-trough"]
 """Housing shapes: a closed round tube, or a U-trough open upward (+z)."""

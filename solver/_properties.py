@@ -7,6 +7,8 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
+import _validation as validate
+
 from . import config
 
 ROLLING_MODELS = ("constant-torque", "epsd")
@@ -31,20 +33,6 @@ PAIR_DTYPE = np.dtype(
 )
 
 
-def _positive(name: str, field: str, value: float) -> float:
-    value = float(value)
-    if not math.isfinite(value) or value <= 0.0:
-        raise ValueError(f"{name}.{field} must be > 0, got {value!r}")
-    return value
-
-
-def _non_negative(name: str, field: str, value: float) -> float:
-    value = float(value)
-    if not math.isfinite(value) or value < 0.0:
-        raise ValueError(f"{name}.{field} must be >= 0, got {value!r}")
-    return value
-
-
 @dataclass(frozen=True)
 class Material:
     """A solid material of particles or walls.
@@ -58,12 +46,12 @@ class Material:
     youngs_modulus : float
         Young's modulus E, Pa (> 0). A rigid wall is a very large value (e.g. 1e30).
     poisson_ratio : float
-        Poisson's ratio, in (-1, 0.5).
+        Poisson's ratio, in [0, 0.5) (``_validation.poisson_ratio``).
 
     Raises
     ------
     ValueError
-        A non-positive density or modulus, a Poisson's ratio outside (-1, 0.5) or an empty name.
+        A non-positive density or modulus, a Poisson's ratio outside [0, 0.5) or an empty name.
     """
 
     name: str
@@ -74,13 +62,9 @@ class Material:
     def __post_init__(self):
         if not isinstance(self.name, str) or not self.name:
             raise ValueError(f"Material.name must be a non-empty string, got {self.name!r}")
-        _positive(f"Material {self.name!r}", "density", self.density)
-        _positive(f"Material {self.name!r}", "youngs_modulus", self.youngs_modulus)
-        nu = float(self.poisson_ratio)
-        if not (-1.0 < nu < 0.5):
-            raise ValueError(
-                f"Material {self.name!r}.poisson_ratio must be in (-1, 0.5), got {nu!r}"
-            )
+        validate.positive(f"Material {self.name!r}.density", self.density)
+        validate.positive(f"Material {self.name!r}.youngs_modulus", self.youngs_modulus)
+        validate.poisson_ratio(f"Material {self.name!r}.poisson_ratio", self.poisson_ratio)
 
     @property
     def shear_modulus(self) -> float:
@@ -137,19 +121,17 @@ class Interaction:
     adhesion_distance: float = 0.0
 
     def __post_init__(self):
-        e = float(self.restitution)
-        if not (0.0 < e <= 1.0):
-            raise ValueError(f"Interaction.restitution must be in (0, 1], got {e!r}")
-        _non_negative("Interaction", "friction", self.friction)
-        _non_negative("Interaction", "rolling_friction", self.rolling_friction)
+        validate.restitution("Interaction.restitution", self.restitution)
+        validate.non_negative("Interaction.friction", self.friction)
+        validate.non_negative("Interaction.rolling_friction", self.rolling_friction)
         if self.rolling_stiffness is not None:
-            _positive("Interaction", "rolling_stiffness", self.rolling_stiffness)
+            validate.positive("Interaction.rolling_stiffness", self.rolling_stiffness)
         if self.rolling_damping is not None:
-            _non_negative("Interaction", "rolling_damping", self.rolling_damping)
-        _non_negative("Interaction", "rolling_damping_ratio", self.rolling_damping_ratio)
-        _non_negative("Interaction", "surface_energy", self.surface_energy)
-        _non_negative("Interaction", "adhesion_fraction", self.adhesion_fraction)
-        _non_negative("Interaction", "adhesion_distance", self.adhesion_distance)
+            validate.non_negative("Interaction.rolling_damping", self.rolling_damping)
+        validate.non_negative("Interaction.rolling_damping_ratio", self.rolling_damping_ratio)
+        validate.non_negative("Interaction.surface_energy", self.surface_energy)
+        validate.non_negative("Interaction.adhesion_fraction", self.adhesion_fraction)
+        validate.non_negative("Interaction.adhesion_distance", self.adhesion_distance)
 
     def to_dict(self) -> dict:
         """All fields as a plain dict."""

@@ -53,6 +53,7 @@ from typing import Literal
 
 from scipy.special import beta as _beta_function
 
+import _validation as validate
 from solver import config
 
 # Literature thresholds of Lommen et al. (2014), quoted by seed 004 section 2.3.
@@ -70,21 +71,6 @@ def _one_row_frame(record: dict):
     return pd.DataFrame([record])
 
 
-def _require_positive(value: float, field: str, unit: str = "") -> float:
-    value = float(value)
-    if not math.isfinite(value) or value <= 0.0:
-        suffix = f" {unit}" if unit else ""
-        raise ValueError(f"{field} must be a finite number > 0{suffix}, got {value!r}")
-    return value
-
-
-def _require_poisson(nu: float, field: str = "poisson_ratio") -> float:
-    nu = float(nu)
-    if not math.isfinite(nu) or not -1.0 < nu < 0.5:
-        raise ValueError(f"{field} must be in (-1, 0.5), got {nu!r}")
-    return nu
-
-
 # --------------------------------------------------------------------------- effective quantities
 
 
@@ -96,7 +82,7 @@ def shear_modulus(youngs_modulus: float, poisson_ratio: float) -> float:
     youngs_modulus : float
         Young's modulus ``E``, Pa (> 0).
     poisson_ratio : float
-        Poisson ratio ``nu``, in (-1, 0.5).
+        Poisson ratio ``nu``, in [0, 0.5).
 
     Returns
     -------
@@ -108,8 +94,8 @@ def shear_modulus(youngs_modulus: float, poisson_ratio: float) -> float:
     ValueError
         If an argument is out of range.
     """
-    e = _require_positive(youngs_modulus, "youngs_modulus", "Pa")
-    nu = _require_poisson(poisson_ratio)
+    e = validate.positive("youngs_modulus", youngs_modulus, unit="Pa")
+    nu = validate.poisson_ratio("poisson_ratio", poisson_ratio)
     return e / (2.0 * (1.0 + nu))
 
 
@@ -121,7 +107,7 @@ def youngs_modulus_from_shear(shear_modulus: float, poisson_ratio: float) -> flo
     shear_modulus : float
         Shear modulus ``G``, Pa (> 0).
     poisson_ratio : float
-        Poisson ratio, in (-1, 0.5).
+        Poisson ratio, in [0, 0.5).
 
     Returns
     -------
@@ -133,8 +119,8 @@ def youngs_modulus_from_shear(shear_modulus: float, poisson_ratio: float) -> flo
     ValueError
         If an argument is out of range.
     """
-    g = _require_positive(shear_modulus, "shear_modulus", "Pa")
-    nu = _require_poisson(poisson_ratio)
+    g = validate.positive("shear_modulus", shear_modulus, unit="Pa")
+    nu = validate.poisson_ratio("poisson_ratio", poisson_ratio)
     return 2.0 * g * (1.0 + nu)
 
 
@@ -152,7 +138,7 @@ def effective_modulus(
     Parameters
     ----------
     youngs_modulus_1, poisson_ratio_1 : float
-        First body: Pa, and Poisson ratio in (-1, 0.5).
+        First body: Pa, and Poisson ratio in [0, 0.5).
     youngs_modulus_2, poisson_ratio_2 : float, optional
         Second body; both or neither. ``youngs_modulus_2=math.inf`` is a rigid body.
 
@@ -166,8 +152,8 @@ def effective_modulus(
     ValueError
         If an argument is out of range or only one of the second body's values is given.
     """
-    e1 = _require_positive(youngs_modulus_1, "youngs_modulus_1", "Pa")
-    nu1 = _require_poisson(poisson_ratio_1, "poisson_ratio_1")
+    e1 = validate.positive("youngs_modulus_1", youngs_modulus_1, unit="Pa")
+    nu1 = validate.poisson_ratio("poisson_ratio_1", poisson_ratio_1)
     if (youngs_modulus_2 is None) != (poisson_ratio_2 is None):
         raise ValueError(
             "youngs_modulus_2 and poisson_ratio_2 must be given together, got "
@@ -179,7 +165,7 @@ def effective_modulus(
         e2 = float(youngs_modulus_2)
         if not e2 > 0.0:  # inf allowed (rigid)
             raise ValueError(f"youngs_modulus_2 must be > 0 Pa, got {youngs_modulus_2!r}")
-        nu2 = _require_poisson(poisson_ratio_2, "poisson_ratio_2")
+        nu2 = validate.poisson_ratio("poisson_ratio_2", poisson_ratio_2)
     compliance = (1.0 - nu1**2) / e1 + ((1.0 - nu2**2) / e2 if math.isfinite(e2) else 0.0)
     return 1.0 / compliance
 
@@ -204,10 +190,10 @@ def effective_radius(radius_1: float, radius_2: float | None = None) -> float:
     ValueError
         If a radius is not > 0.
     """
-    r1 = _require_positive(radius_1, "radius_1", "m")
+    r1 = validate.positive("radius_1", radius_1, unit="m")
     if radius_2 is None or radius_2 == math.inf:
         return r1
-    r2 = _require_positive(radius_2, "radius_2", "m")
+    r2 = validate.positive("radius_2", radius_2, unit="m")
     return r1 * r2 / (r1 + r2)
 
 
@@ -231,10 +217,10 @@ def effective_mass(mass_1: float, mass_2: float | None = None) -> float:
     ValueError
         If a mass is not > 0.
     """
-    m1 = _require_positive(mass_1, "mass_1", "kg")
+    m1 = validate.positive("mass_1", mass_1, unit="kg")
     if mass_2 is None or mass_2 == math.inf:
         return m1
-    m2 = _require_positive(mass_2, "mass_2", "kg")
+    m2 = validate.positive("mass_2", mass_2, unit="kg")
     return m1 * m2 / (m1 + m2)
 
 
@@ -258,8 +244,8 @@ def sphere_mass(radius: float, density: float) -> float:
     ValueError
         If an argument is not > 0.
     """
-    r = _require_positive(radius, "radius", "m")
-    rho = _require_positive(density, "density", "kg/m3")
+    r = validate.positive("radius", radius, unit="m")
+    rho = validate.positive("density", density, unit="kg/m3")
     return 4.0 / 3.0 * math.pi * r**3 * rho
 
 
@@ -335,10 +321,10 @@ def hertz_max_overlap(
     ValueError
         If an argument is not > 0.
     """
-    e = _require_positive(effective_modulus, "effective_modulus", "Pa")
-    r = _require_positive(effective_radius, "effective_radius", "m")
-    m = _require_positive(effective_mass, "effective_mass", "kg")
-    v = _require_positive(impact_velocity, "impact_velocity", "m/s")
+    e = validate.positive("effective_modulus", effective_modulus, unit="Pa")
+    r = validate.positive("effective_radius", effective_radius, unit="m")
+    m = validate.positive("effective_mass", effective_mass, unit="kg")
+    v = validate.positive("impact_velocity", impact_velocity, unit="m/s")
     return (15.0 * m * v**2 / (16.0 * e * math.sqrt(r))) ** 0.4
 
 
@@ -434,12 +420,10 @@ def rayleigh_time(
     ValueError
         If an argument is out of range.
     """
-    r = _require_positive(radius, "radius", "m")
-    rho = _require_positive(density, "density", "kg/m3")
-    g = _require_positive(shear_modulus, "shear_modulus", "Pa")
-    nu = float(poisson_ratio)
-    if not math.isfinite(nu) or not 0.0 <= nu < 0.5:
-        raise ValueError(f"poisson_ratio must be in [0, 0.5), got {poisson_ratio!r}")
+    r = validate.positive("radius", radius, unit="m")
+    rho = validate.positive("density", density, unit="kg/m3")
+    g = validate.positive("shear_modulus", shear_modulus, unit="Pa")
+    nu = validate.poisson_ratio("poisson_ratio", poisson_ratio)
     return math.pi * r * math.sqrt(rho / g) / (0.1631 * nu + 0.8766)
 
 
@@ -555,7 +539,7 @@ def reduced_youngs_modulus(
     density : float
         Solid density, kg/m3 (> 0).
     poisson_ratio : float
-        Particle Poisson ratio, in (-1, 0.5).
+        Particle Poisson ratio, in [0, 0.5).
     impact_velocity : float
         Characteristic normal impact velocity, m/s (> 0); e.g. the flight tip speed.
     target_overlap_ratio : float, optional
@@ -576,13 +560,11 @@ def reduced_youngs_modulus(
     ValueError
         If an argument is out of range, or the wall alone is too soft to reach the target.
     """
-    r = _require_positive(radius, "radius", "m")
-    rho = _require_positive(density, "density", "kg/m3")
-    nu = _require_poisson(poisson_ratio)
-    v = _require_positive(impact_velocity, "impact_velocity", "m/s")
-    ratio = float(target_overlap_ratio)
-    if not math.isfinite(ratio) or not 0.0 < ratio <= 0.1:
-        raise ValueError(f"target_overlap_ratio must be in (0, 0.1], got {target_overlap_ratio!r}")
+    r = validate.positive("radius", radius, unit="m")
+    rho = validate.positive("density", density, unit="kg/m3")
+    nu = validate.poisson_ratio("poisson_ratio", poisson_ratio)
+    v = validate.positive("impact_velocity", impact_velocity, unit="m/s")
+    ratio = validate.in_range("target_overlap_ratio", target_overlap_ratio, 0.0, 0.1, open_low=True)
     m = sphere_mass(r, rho)
     delta = ratio * r
     if partner == "particle":
@@ -598,7 +580,7 @@ def reduced_youngs_modulus(
         ew = float(wall_youngs_modulus)
         if not ew > 0.0:
             raise ValueError(f"wall_youngs_modulus must be > 0 Pa, got {wall_youngs_modulus!r}")
-        nuw = _require_poisson(wall_poisson_ratio, "wall_poisson_ratio")
+        nuw = validate.poisson_ratio("wall_poisson_ratio", wall_poisson_ratio)
         particle_compliance = 1.0 / e_star - ((1.0 - nuw**2) / ew if math.isfinite(ew) else 0.0)
         if particle_compliance <= 0.0:
             raise ValueError(
@@ -697,7 +679,7 @@ def coarse_graining(scale: float) -> CoarseGraining:
     ValueError
         If ``scale`` is not a finite number > 0.
     """
-    s = _require_positive(scale, "scale")
+    s = validate.positive("scale", scale)
     return CoarseGraining(
         scale=s,
         radius=s,
@@ -738,12 +720,8 @@ def jkr_pull_off_force(surface_energy: float, effective_radius: float) -> float:
     ValueError
         If an argument is out of range.
     """
-    gamma = float(surface_energy)
-    if not math.isfinite(gamma) or gamma < 0.0:
-        raise ValueError(
-            f"surface_energy must be a finite number >= 0 J/m2, got {surface_energy!r}"
-        )
-    r = _require_positive(effective_radius, "effective_radius", "m")
+    gamma = validate.non_negative("surface_energy", surface_energy, unit="J/m2")
+    r = validate.positive("effective_radius", effective_radius, unit="m")
     return 1.5 * math.pi * gamma * r
 
 
@@ -773,14 +751,10 @@ def constant_adhesion_force(
     ValueError
         If an argument is out of range.
     """
-    f = float(adhesion_fraction)
-    if not math.isfinite(f) or f < 0.0:
-        raise ValueError(
-            f"adhesion_fraction must be a finite number >= 0, got {adhesion_fraction!r}"
-        )
-    m1 = _require_positive(mass_1, "mass_1", "kg")
-    m = m1 if mass_2 is None else min(m1, _require_positive(mass_2, "mass_2", "kg"))
-    return f * _require_positive(gravity, "gravity", "m/s2") * m
+    f = validate.non_negative("adhesion_fraction", adhesion_fraction)
+    m1 = validate.positive("mass_1", mass_1, unit="kg")
+    m = m1 if mass_2 is None else min(m1, validate.positive("mass_2", mass_2, unit="kg"))
+    return f * validate.positive("gravity", gravity, unit="m/s2") * m
 
 
 def coarse_grain_scale(original_radius: float, target_radius: float) -> float:
@@ -801,6 +775,5 @@ def coarse_grain_scale(original_radius: float, target_radius: float) -> float:
     ValueError
         If a radius is not > 0.
     """
-    return _require_positive(target_radius, "target_radius", "m") / _require_positive(
-        original_radius, "original_radius", "m"
-    )
+    target = validate.positive("target_radius", target_radius, unit="m")
+    return target / validate.positive("original_radius", original_radius, unit="m")

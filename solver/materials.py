@@ -18,13 +18,13 @@ from __future__ import annotations
 
 import dataclasses
 import functools
-import math
 import tomllib
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Literal
 
+import _validation as validate
 from geometry import PROGRESS_RESISTANCE_CLASSES
 from solver import _scaling
 
@@ -70,49 +70,6 @@ OVERRIDES = (
 )
 
 
-# --------------------------------------------------------------------------- validation helpers
-
-
-def _finite(value: Any, field_name: str) -> float:
-    try:
-        number = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{field_name} must be a number, got {value!r}") from None
-    if not math.isfinite(number):
-        raise ValueError(f"{field_name} must be finite, got {value!r}")
-    return number
-
-
-def _positive(value: Any, field_name: str, unit: str = "") -> float:
-    number = _finite(value, field_name)
-    if number <= 0.0:
-        suffix = f" {unit}" if unit else ""
-        raise ValueError(f"{field_name} must be > 0{suffix}, got {value!r}")
-    return number
-
-
-def _non_negative(value: Any, field_name: str, unit: str = "") -> float:
-    number = _finite(value, field_name)
-    if number < 0.0:
-        suffix = f" {unit}" if unit else ""
-        raise ValueError(f"{field_name} must be >= 0{suffix}, got {value!r}")
-    return number
-
-
-def _restitution(value: Any, field_name: str) -> float:
-    number = _finite(value, field_name)
-    if not 0.0 < number <= 1.0:
-        raise ValueError(f"{field_name} must be in (0, 1], got {value!r}")
-    return number
-
-
-def _poisson(value: Any, field_name: str) -> float:
-    number = _finite(value, field_name)
-    if not 0.0 <= number < 0.5:
-        raise ValueError(f"{field_name} must be in [0, 0.5), got {value!r}")
-    return number
-
-
 # --------------------------------------------------------------------------- building blocks
 
 
@@ -149,15 +106,15 @@ class Phase:
     def __post_init__(self) -> None:
         if not isinstance(self.name, str) or not self.name:
             raise ValueError(f"phase name must be a non-empty string, got {self.name!r}")
-        _positive(self.radius, f"{self.name} radius", "m")
-        _positive(self.density, f"{self.name} density", "kg/m3")
-        _positive(self.youngs_modulus, f"{self.name} youngs_modulus", "Pa")
-        _poisson(self.poisson_ratio, f"{self.name} poisson_ratio")
-        fraction = _finite(self.count_fraction, f"{self.name} count_fraction")
-        if not 0.0 < fraction <= 1.0:
-            raise ValueError(f"{self.name} count_fraction must be in (0, 1], got {fraction!r}")
+        validate.positive(f"{self.name} radius", self.radius, unit="m")
+        validate.positive(f"{self.name} density", self.density, unit="kg/m3")
+        validate.positive(f"{self.name} youngs_modulus", self.youngs_modulus, unit="Pa")
+        validate.poisson_ratio(f"{self.name} poisson_ratio", self.poisson_ratio)
+        validate.in_range(
+            f"{self.name} count_fraction", self.count_fraction, 0.0, 1.0, open_low=True
+        )
         if self.bulk_density is not None:
-            _positive(self.bulk_density, f"{self.name} bulk_density", "kg/m3")
+            validate.positive(f"{self.name} bulk_density", self.bulk_density, unit="kg/m3")
 
     @property
     def diameter(self) -> float:
@@ -214,12 +171,12 @@ class Contact:
 
     def __post_init__(self) -> None:
         label = f"{self.first}-{self.second}"
-        _restitution(self.restitution, f"{label} restitution")
-        _non_negative(self.friction, f"{label} friction")
-        _non_negative(self.rolling_friction, f"{label} rolling_friction")
-        _non_negative(self.surface_energy, f"{label} surface_energy", "J/m2")
-        _non_negative(self.adhesion_fraction, f"{label} adhesion_fraction")
-        _non_negative(self.adhesion_distance, f"{label} adhesion_distance", "m")
+        validate.restitution(f"{label} restitution", self.restitution)
+        validate.non_negative(f"{label} friction", self.friction)
+        validate.non_negative(f"{label} rolling_friction", self.rolling_friction)
+        validate.non_negative(f"{label} surface_energy", self.surface_energy, unit="J/m2")
+        validate.non_negative(f"{label} adhesion_fraction", self.adhesion_fraction)
+        validate.non_negative(f"{label} adhesion_distance", self.adhesion_distance, unit="m")
 
     @property
     def key(self) -> tuple[str, str]:
@@ -274,11 +231,11 @@ class WallMaterial:
     def __post_init__(self) -> None:
         if not isinstance(self.name, str) or not self.name:
             raise ValueError(f"wall name must be a non-empty string, got {self.name!r}")
-        _positive(self.density, "wall density", "kg/m3")
-        _positive(self.youngs_modulus, "wall youngs_modulus", "Pa")
-        _poisson(self.poisson_ratio, "wall poisson_ratio")
-        _positive(self.archard_wear_coefficient, "wall archard_wear_coefficient")
-        _positive(self.hardness, "wall hardness", "Pa")
+        validate.positive("wall density", self.density, unit="kg/m3")
+        validate.positive("wall youngs_modulus", self.youngs_modulus, unit="Pa")
+        validate.poisson_ratio("wall poisson_ratio", self.poisson_ratio)
+        validate.positive("wall archard_wear_coefficient", self.archard_wear_coefficient)
+        validate.positive("wall hardness", self.hardness, unit="Pa")
 
     @property
     def shear_modulus(self) -> float:
@@ -485,14 +442,19 @@ class BulkMaterial:
                         f"adhesion_fraction > 0, got {c.adhesion_distance!r}"
                     )
         if self.bulk_density is not None:
-            _positive(self.bulk_density, "bulk_density", "kg/m3")
+            validate.positive("bulk_density", self.bulk_density, unit="kg/m3")
         if self.angle_of_repose_deg is not None:
-            angle = _finite(self.angle_of_repose_deg, "angle_of_repose_deg")
-            if not 0.0 < angle < 90.0:
-                raise ValueError(f"angle_of_repose_deg must be in (0, 90), got {angle!r}")
+            validate.in_range(
+                "angle_of_repose_deg",
+                self.angle_of_repose_deg,
+                0,
+                90,
+                open_low=True,
+                open_high=True,
+            )
         if self.coarse_graining is not None:
-            _positive(self.coarse_graining, "coarse_graining")
-        _positive(self.progress_resistance, "progress_resistance")
+            validate.positive("coarse_graining", self.coarse_graining)
+        validate.positive("progress_resistance", self.progress_resistance)
 
     # ----------------------------------------------------------------- lookups
 
@@ -702,8 +664,8 @@ class BulkMaterial:
 
         # Phase properties.
         for override, attr, check in (
-            ("particle_radius", "radius", lambda v, f: _positive(v, f, "m")),
-            ("density", "density", lambda v, f: _positive(v, f, "kg/m3")),
+            ("particle_radius", "radius", functools.partial(validate.positive, unit="m")),
+            ("density", "density", functools.partial(validate.positive, unit="kg/m3")),
         ):
             if override not in overrides:
                 continue
@@ -713,12 +675,12 @@ class BulkMaterial:
 
         # Particle-particle and particle-wall coefficients.
         coefficient_overrides = (
-            ("friction", "friction", False, lambda v, f: _non_negative(v, f)),
-            ("restitution", "restitution", False, _restitution),
-            ("rolling_friction", "rolling_friction", False, lambda v, f: _non_negative(v, f)),
-            ("wall_friction", "friction", True, lambda v, f: _non_negative(v, f)),
-            ("wall_restitution", "restitution", True, _restitution),
-            ("wall_rolling_friction", "rolling_friction", True, lambda v, f: _non_negative(v, f)),
+            ("friction", "friction", False, validate.non_negative),
+            ("restitution", "restitution", False, validate.restitution),
+            ("rolling_friction", "rolling_friction", False, validate.non_negative),
+            ("wall_friction", "friction", True, validate.non_negative),
+            ("wall_restitution", "restitution", True, validate.restitution),
+            ("wall_rolling_friction", "rolling_friction", True, validate.non_negative),
         )
         for override, attr, at_wall, check in coefficient_overrides:
             if override not in overrides:
@@ -738,7 +700,7 @@ class BulkMaterial:
             values = self._per_pair(
                 override,
                 overrides[override],
-                lambda v, f, unit=unit: _non_negative(v, f, unit),
+                functools.partial(validate.non_negative, unit=unit),
                 walls=True,
             )
             for pair, value in values.items():
@@ -782,14 +744,14 @@ class BulkMaterial:
                         f"{override} keys must be phases of {self.name} "
                         f"{list(self.phase_names)}, got {name!r}"
                     )
-                out[name] = check(v, f"{override}[{name!r}]")
+                out[name] = check(f"{override}[{name!r}]", v)
             return out
         if len(self.phases) > 1 and not scalar_ok:
             raise ValueError(
                 f"{override} for the multi-phase material {self.name} must be a mapping "
                 f"{{phase: value}} over {list(self.phase_names)}, got {value!r}"
             )
-        number = check(value, override)
+        number = check(override, value)
         return {name: number for name in self.phase_names}
 
     def _per_pair(self, override, value, check, *, walls: bool) -> dict[frozenset, float]:
@@ -805,9 +767,9 @@ class BulkMaterial:
                     raise ValueError(
                         f"{override} keys must be pairs of {self.name} {choices}, got {key!r}"
                     )
-                out[pair] = check(v, f"{override}[{key!r}]")
+                out[pair] = check(f"{override}[{key!r}]", v)
             return out
-        number = check(value, override)
+        number = check(override, value)
         return {pair: number for pair in allowed}
 
     def scaled(self, scale: float, *, youngs_modulus: float | None = None) -> BulkMaterial:
@@ -840,7 +802,7 @@ class BulkMaterial:
         factors = _scaling.coarse_graining(scale)
         s = factors.scale
         if youngs_modulus is not None:
-            youngs_modulus = _positive(youngs_modulus, "youngs_modulus", "Pa")
+            youngs_modulus = validate.positive("youngs_modulus", youngs_modulus, unit="Pa")
         if s == 1.0 and youngs_modulus is None:
             return self
         phases = tuple(
@@ -1004,8 +966,11 @@ def count_fractions_from_mass(
             f"{len(radii)}, {len(densities)}, {len(mass_fractions)}"
         )
     counts = [
-        _positive(w, f"mass_fractions[{i}]")
-        / (_positive(rho, f"densities[{i}]", "kg/m3") * _positive(r, f"radii[{i}]", "m") ** 3)
+        validate.positive(f"mass_fractions[{i}]", w)
+        / (
+            validate.positive(f"densities[{i}]", rho, unit="kg/m3")
+            * validate.positive(f"radii[{i}]", r, unit="m") ** 3
+        )
         for i, (r, rho, w) in enumerate(zip(radii, densities, mass_fractions, strict=True))
     ]
     total = sum(counts)
@@ -1159,7 +1124,7 @@ def _build(name: str) -> tuple[BulkMaterial, _BatchTimeCohesion | None]:
             entry_fields = _fields(table, _BATCH_TIME_ENERGY_KEYS, entry)
             pair = _pair(entry_fields["pair"], entry)
             material.contact(*pair)  # the pair must be one of the material's
-            value = _non_negative(entry_fields["at_reference"], f"{entry} at_reference")
+            value = validate.non_negative(f"{entry} at_reference", entry_fields["at_reference"])
             energies.append((pair, value))
         law = _BatchTimeCohesion(**fields, at_reference=tuple(energies))
     return material, law
@@ -1228,7 +1193,7 @@ def concrete(batch_time_min: float | None = None) -> BulkMaterial:
     material, law = _build("concrete")
     if batch_time_min is None:
         return material
-    t = _finite(batch_time_min, "batch_time_min")
+    t = validate.finite("batch_time_min", batch_time_min)
     if not 0.0 < t <= law.max_min:
         raise ValueError(
             f"batch_time_min must be in (0, {law.max_min:g}] min ({law.basis}), "

@@ -252,14 +252,17 @@ def test_replace_multi_phase_mappings():
         ({"frcition": 0.3}, r"override must be one of particle_radius, .*density, got frcition"),
         ({"youngs_modulus": 1e8}, r"override must be one of .*got youngs_modulus"),
         ({"friction": -0.1}, r"^friction must be >= 0, got -0.1$"),
-        ({"wall_friction": math.inf}, r"^wall_friction must be finite, got inf$"),
-        ({"restitution": 0.0}, r"^restitution must be in \(0, 1\], got 0.0$"),
+        ({"wall_friction": math.inf}, r"^wall_friction must be a finite number, got inf$"),
+        ({"restitution": 0.0}, r"^restitution must be in \(0, 1\], got 0$"),
         ({"wall_restitution": 1.2}, r"^wall_restitution must be in \(0, 1\], got 1.2$"),
         ({"rolling_friction": -1}, r"^rolling_friction must be >= 0, got -1$"),
-        ({"wall_rolling_friction": "a"}, r"^wall_rolling_friction must be a number, got 'a'$"),
-        ({"surface_energy": -2.0}, r"^surface_energy must be >= 0 J/m2, got -2.0$"),
-        ({"adhesion_fraction": -1.0}, r"^adhesion_fraction must be >= 0, got -1.0$"),
-        ({"density": 0.0}, r"^density must be > 0 kg/m3, got 0.0$"),
+        (
+            {"wall_rolling_friction": "a"},
+            r"^wall_rolling_friction must be a finite number, got 'a'$",
+        ),
+        ({"surface_energy": -2.0}, r"^surface_energy must be >= 0 J/m2, got -2$"),
+        ({"adhesion_fraction": -1.0}, r"^adhesion_fraction must be >= 0, got -1$"),
+        ({"density": 0.0}, r"^density must be > 0 kg/m3, got 0$"),
         ({"particle_radius": -1e-3}, r"^particle_radius must be > 0 m, got -0.001$"),
         (
             {"surface_energy": 0.1, "adhesion_fraction": 0.5},
@@ -361,7 +364,7 @@ def test_scaled_with_reduced_stiffness_and_validation():
     assert soft.phases[0].youngs_modulus == red.youngs_modulus
     assert soft.wall.youngs_modulus == a.wall.youngs_modulus
     assert a.scaled(1.0) is a
-    with pytest.raises(ValueError, match="scale must be a finite number > 0, got -2.0"):
+    with pytest.raises(ValueError, match="scale must be > 0, got -2$"):
         a.scaled(-2.0)
     with pytest.raises(ValueError, match="youngs_modulus must be > 0 Pa, got 0"):
         a.scaled(2.0, youngs_modulus=0)

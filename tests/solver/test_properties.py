@@ -62,5 +62,22 @@ def test_models_refuse_parameters_they_would_ignore():
         )
     with pytest.raises(ValueError, match=r"friction must be >= 0, got -0.1"):
         Interaction(0.5, -0.1)
-    with pytest.raises(ValueError, match=r"density must be > 0, got 0.0"):
+    with pytest.raises(ValueError, match=r"density must be > 0, got 0$"):
         Material("a", 0.0, 1e7, 0.3)
+
+
+@pytest.mark.parametrize("nu", [-0.1, 0.5])
+def test_poisson_ratio_has_one_rule_in_the_engine_the_material_model_and_the_scaling_laws(nu):
+    from solver import _scaling, materials
+
+    rule = r"poisson_ratio must be in \[0, 0\.5\), got "
+    with pytest.raises(ValueError, match=rule):
+        Material("a", 1000.0, 1e7, nu)
+    with pytest.raises(ValueError, match=rule):
+        materials.Phase("p", radius=1e-3, density=1000.0, youngs_modulus=1e7, poisson_ratio=nu)
+    with pytest.raises(ValueError, match=rule):
+        materials.WallMaterial(poisson_ratio=nu)
+    with pytest.raises(ValueError, match=rule):
+        _scaling.shear_modulus(1e7, nu)
+    with pytest.raises(ValueError, match=rule):
+        _scaling.rayleigh_time(1e-3, 1000.0, 1e7, nu)

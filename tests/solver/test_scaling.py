@@ -81,7 +81,7 @@ def test_rayleigh_time_step_is_the_fraction_and_refuses_unsafe_fractions():
     )
     with pytest.raises(ValueError, match="fraction must be in"):
         sc.rayleigh_time_step(1e-3, 2000.0, 1e8, 0.3, fraction=0.0)
-    with pytest.raises(ValueError, match="radius must be a finite number > 0 m, got -0.001"):
+    with pytest.raises(ValueError, match="radius must be > 0 m, got -0.001"):
         sc.rayleigh_time(-1e-3, 2000.0, 1e8, 0.3)
     with pytest.raises(ValueError, match=r"poisson_ratio must be in \[0, 0.5\), got 0.5"):
         sc.rayleigh_time(1e-3, 2000.0, 1e8, 0.5)
@@ -175,7 +175,7 @@ def test_stiffness_reduction_rejects_bad_input():
         sc.reduced_youngs_modulus(1e-3, 2500.0, 0.3, 1.0, target_overlap_ratio=0.5)
     with pytest.raises(ValueError, match="partner must be one of 'particle', 'wall', got 'floor'"):
         sc.reduced_youngs_modulus(1e-3, 2500.0, 0.3, 1.0, partner="floor")
-    with pytest.raises(ValueError, match="impact_velocity must be a finite number > 0 m/s"):
+    with pytest.raises(ValueError, match="impact_velocity must be > 0 m/s"):
         sc.reduced_youngs_modulus(1e-3, 2500.0, 0.3, 0.0)
     with pytest.raises(ValueError, match="wall_youngs_modulus .* is too soft"):
         sc.reduced_youngs_modulus(1e-3, 2500.0, 0.3, 5.0, partner="wall", wall_youngs_modulus=1e6)
@@ -247,11 +247,11 @@ def test_coarse_graining_keeps_dimensionless_coefficients_and_validates():
         assert getattr(cg, name) == 1.0
     assert sc.coarse_graining(1.0).to_dict() == {k: 1.0 for k in sc.coarse_graining(1.0).to_dict()}
     assert sc.coarse_grain_scale(0.5e-3, 2e-3) == pytest.approx(4.0)
-    with pytest.raises(ValueError, match="scale must be a finite number > 0, got 0.0"):
+    with pytest.raises(ValueError, match="scale must be > 0, got 0$"):
         sc.coarse_graining(0.0)
-    with pytest.raises(ValueError, match="surface_energy must be a finite number >= 0 J/m2"):
+    with pytest.raises(ValueError, match="surface_energy must be >= 0 J/m2"):
         sc.jkr_pull_off_force(-1.0, 1e-3)
-    with pytest.raises(ValueError, match="adhesion_fraction must be a finite number >= 0"):
+    with pytest.raises(ValueError, match="adhesion_fraction must be >= 0"):
         sc.constant_adhesion_force(-0.1, 1e-6)
 
 

@@ -475,7 +475,7 @@ def test_bad_inputs_raise_clear_errors():
         Simulation(mats, {("m", "m"): Interaction(0.5, 0.3, surface_energy=0.1)})
     with pytest.raises(ValueError, match=r"rolling_model must be one of"):
         Simulation(mats, inter, rolling_model="type-a")
-    with pytest.raises(ValueError, match=r"restitution must be in \(0, 1\], got 0.0"):
+    with pytest.raises(ValueError, match=r"restitution must be in \(0, 1\], got 0$"):
         Interaction(0.0, 0.3)
     with pytest.raises(ValueError, match=r"poisson_ratio must be in"):
         Material("x", 1000.0, 1e7, 0.5)

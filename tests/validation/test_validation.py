@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from geometry import _validate
+import _validation as _validate
 
 
 @pytest.mark.parametrize("value", [1, 2.5, np.float64(3.0), np.int32(4)])
@@ -54,3 +54,24 @@ def test_positive_int():
         _validate.positive_int("n", 2.0)
     with pytest.raises(ValueError, match=r"^n must be an integer >= 1, got True$"):
         _validate.positive_int("n", True)
+
+
+def test_units_follow_the_bound():
+    with pytest.raises(ValueError, match=r"^radius must be > 0 m, got -0.001$"):
+        _validate.positive("radius", -1e-3, unit="m")
+    with pytest.raises(ValueError, match=r"^gap must be >= 0 m, got -1$"):
+        _validate.non_negative("gap", -1, unit="m")
+
+
+@pytest.mark.parametrize("value", [-0.1, 0.5, 0.7, float("nan")])
+def test_poisson_ratio_is_half_open_zero_to_one_half(value):
+    assert _validate.poisson_ratio("nu", 0.0) == 0.0
+    assert _validate.poisson_ratio("nu", 0.49) == 0.49
+    with pytest.raises(ValueError, match=r"^nu must (be in \[0, 0.5\)|be a finite number), got "):
+        _validate.poisson_ratio("nu", value)
+
+
+def test_restitution_is_open_at_zero_and_closed_at_one():
+    assert _validate.restitution("e", 1) == 1.0
+    with pytest.raises(ValueError, match=r"^e must be in \(0, 1\], got 0$"):
+        _validate.restitution("e", 0.0)
