@@ -50,7 +50,65 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         metavar="FRAC",
         help="max mesh deviation as a fraction of D (default 0.005)",
     )
+    parser.add_argument(
+        "--hopper-head",
+        default=None,
+        metavar="LEN",
+        help="add a rectangular feed hopper over the inlet, its walls LEN above the housing: "
+        "writes hopper.stl and cuts the housing open under it",
+    )
+    parser.add_argument(
+        "--hopper-length", default=None, metavar="LEN", help="hopper opening along the axis "
+        "(default: one pitch)",
+    )  # fmt: skip
+    parser.add_argument(
+        "--hopper-width", default=None, metavar="LEN", help="hopper opening across the axis "
+        "(default: the housing's inner diameter)",
+    )  # fmt: skip
+    parser.add_argument(
+        "--hopper-ledge", default=None, metavar="LEN", help="tube: ledge between each opening "
+        "edge and its side wall (default 0)",
+    )  # fmt: skip
     parser.add_argument("--out", required=True, metavar="DIR", help="output directory")
+
+
+_HOPPER_OPTIONS = ("length", "width", "ledge")
+
+
+def _hopper_from(args, conveyor):
+    """The `geometry.Hopper` the options ask for (None without --hopper-head), checked on
+    `conveyor` so that nothing is written for a hopper that does not fit."""
+    from geometry import Hopper
+
+    given = {k: getattr(args, f"hopper_{k}") for k in _HOPPER_OPTIONS}
+    if args.hopper_head is None:
+        extra = [f"--hopper-{k}" for k, v in given.items() if v is not None]
+        if extra:
+            raise ValueError(f"{extra[0]} needs --hopper-head (the hopper's head), got no head")
+        return None
+    lengths = {
+        k: parse_length(v, field=f"hopper_{k}", require_unit=True)
+        for k, v in given.items()
+        if v is not None
+    }
+    head = parse_length(args.hopper_head, field="hopper_head", require_unit=True)
+    hopper = Hopper(head=head, **lengths)
+    hopper.resolved(conveyor)
+    return hopper
+
+
+def hopper_lines(hopper) -> list[str]:
+    """Summary lines of a `geometry.ResolvedHopper`."""
+    mm = 1e3
+    return [
+        "feed hopper",
+        f"  opening                 {hopper.start * mm:10.2f} to {hopper.end * mm:.2f} mm "
+        f"along the axis, {hopper.width * mm:.2f} mm wide",
+        f"  walls                   {hopper.base * mm:10.2f} to {hopper.top * mm:.2f} mm "
+        "above the axis",
+        f"  ledge                   {hopper.ledge * mm:10.2f} mm",
+        f"  column volume           {hopper.column_volume() * 1e6:10.2f} cm3",
+    ]
 
 
 def _conveyor_from(args):
@@ -138,12 +196,17 @@ def run(args: argparse.Namespace) -> int:
     factor = None
     if args.inclination_factor is not None:
         factor = parse_number(args.inclination_factor, field="inclination_factor")
-    # check the operating point before any file is written
+    # check the operating point and the hopper before any file is written
     conveyor.theoretical_capacity(speed, density, fill, factor)
+    hopper = _hopper_from(args, conveyor)
     log.info("meshing with %s", conveyor.mesh_resolution)
     exported = conveyor.export(
-        args.out, speed_rpm=speed, bulk_density=density, fill=fill, inclination_factor=factor
-    )
+        args.out, speed_rpm=speed, bulk_density=density, fill=fill, inclination_factor=factor,
+        hopper=hopper,
+    )  # fmt: skip
     log.info("wrote %d files to %s", len(exported.files), exported.directory)
-    print(format_summary(exported.summary, exported.files))
+    text = format_summary(exported.summary, exported.files)
+    if hopper is not None:
+        text += "\n" + "\n".join(hopper_lines(hopper.resolved(conveyor)))
+    print(text)
     return 0

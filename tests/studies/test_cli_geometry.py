@@ -55,6 +55,26 @@ def test_round_trip_writes_meshes_and_summary(tmp_path, capsys):
     assert f"{math.pi / 4 * (0.08**2 - 0.027**2) * 1e4:.3f} cm2" in stdout
 
 
+def test_a_hopper_is_written_and_the_housing_is_open_under_it(tmp_path, capsys):
+    out = tmp_path / "geo"
+    status, stdout, err = _run(
+        [*SEED_ARGS, "--out", str(out), "--hopper-head", "180mm", "--hopper-ledge", "5mm"], capsys
+    )
+    assert status == 0, err
+    housing = trimesh.load(out / "housing.stl", file_type="stl")
+    walls = trimesh.load(out / "hopper.stl", file_type="stl")
+    # the opening spans the housing's inner diameter over one pitch: the tube's upper half
+    r_h, pitch, length = 0.0972 / 2, 0.087, 0.348
+    assert housing.area == pytest.approx(2 * math.pi * r_h * length - math.pi * r_h * pitch,
+                                         rel=0.01)  # fmt: skip
+    # two side walls (head + the drop from the housing's top to the edge at the axis, 5 mm
+    # ledges) and two end walls; side walls: pitch x (0.18 + r_h) each
+    sides = 2 * pitch * (0.18 + r_h) + 2 * 0.005 * pitch
+    assert walls.area > sides
+    assert "feed hopper" in stdout and "ledge                         5.00 mm" in stdout
+    assert "column volume" in stdout and "hopper" in stdout.split("files")[1]
+
+
 def test_metres_and_millimetres_agree(tmp_path, capsys):
     metres = [
         "geometry", "--screw-diameter", "0.08m", "--shaft-diameter", "0.027m", "--pitch", "8.7cm",
@@ -105,6 +125,14 @@ def test_optional_options_reach_the_geometry(tmp_path, capsys):
             ["--screw-diameter", "80"],
             "screw_diameter must carry a length unit (80mm or 80m), got '80'",
         ),
+        (["--hopper-head", "0mm"], "hopper head must be > 0"),
+        (
+            ["--hopper-head", "180mm", "--hopper-width", "120mm"],
+            "hopper width must be <= the housing inner diameter 0.0972 m, got 0.12",
+        ),
+        (["--hopper-head", "180mm", "--hopper-length", "400mm"], "hopper"),
+        (["--hopper-ledge", "5mm"], "--hopper-ledge needs --hopper-head"),
+        (["--hopper-head", "180"], "hopper_head must carry a length unit"),
         (
             ["--trough-side-height", "60", "--housing", "u-trough"],
             "trough_side_height must carry a length unit (60mm or 60m), got '60'",
