@@ -243,39 +243,26 @@ def test_bad_fill_procedures_are_refused(change, message):
 
 @pytest.mark.slow
 def test_coarse_parcels_pour_at_the_density_of_the_seed_particles():
-    """The pour test of test_limestone_calibration.py with quick's 12.5 mm parcels (its heights
-    and times Froude-scaled by the parcel size, quick's modulus in seed 002's screw at 40 rpm):
-    the same poured bulk density as the 3 mm particles, so the material's bulk density stands
-    for the parcels' too. Measured 1208 kg/m3 (solid fraction 0.610). About 100 s."""
+    """The pour test of test_limestone_calibration.py (solver.bulk_tests.poured_bulk_density)
+    with quick's 12.5 mm parcels (its heights, times and pour speed Froude-scaled by the parcel
+    size, quick's modulus in seed 002's screw at 40 rpm): the same poured bulk density as the 3 mm
+    particles, so the material's bulk density stands for the parcels' too. About 100 s."""
     import numba
-    from repose import pour, slab_solid_fraction
 
-    from solver import Box, Simulation
+    from solver.bulk_tests import poured_bulk_density
 
     fid = _fidelity.resolve(_fidelity.get("quick"), SEED_002, LIMESTONE, 40.0)
-    eng = LIMESTONE.to_engine(scale=fid.scale, youngs_modulus=fid.youngs_modulus)
-    (name,) = eng.phase_names
-    r = eng.radii[name]
-    k = r / 3e-3  # the pour test's spheres are 3 mm
-    side = 16 * r
-    sim = Simulation(eng.materials, eng.interactions, gravity=(0, 0, -9.81),
-                     periodic={"x": (0.0, side), "y": (0.0, side)},
-                     rolling_model=eng.rolling_model, skin_fraction=0.5)  # fmt: skip
-    sim.add_plane((0, 0, 0), (0, 0, 1), eng.wall_name)
     old = numba.get_num_threads()
     numba.set_num_threads(1)
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
-            pour(sim, Box((0, 0, 0.14 * k), (side, side, 0.2 * k)), r, name, batches=30,
-                 count=40, interval=0.07 * math.sqrt(k), settle=0.8 * math.sqrt(k),
-                 first_seed=100)  # fmt: skip
+            res = poured_bulk_density(LIMESTONE, scale=fid.scale, youngs_modulus=fid.youngs_modulus)
     finally:
         numba.set_num_threads(old)
-    z = np.sort(sim.positions[:, 2])
-    phi = slab_solid_fraction(sim.positions, r, side * side, 6 * r, z[-40:].mean() - 6 * r)
-    print(f"{2e3 * r:.3g} mm parcels poured: {1980 * phi:.0f} kg/m3 (solid fraction {phi:.4f})")
-    assert 1980.0 * phi == pytest.approx(POUR_TEST_BULK_DENSITY, rel=0.02)
+    print(f"{2e3 * res.run.radius:.3g} mm parcels poured: {res.bulk_density:.0f} kg/m3 (solid "
+          f"fraction {res.solid_fraction:.4f})")  # fmt: skip
+    assert res.bulk_density == pytest.approx(POUR_TEST_BULK_DENSITY, rel=0.02)
 
 
 def quick(speed, fill, procedure="pour"):

@@ -8,11 +8,11 @@ from pathlib import Path
 import numba
 import numpy as np
 import pytest
-from repose import flank_angle, pour
 from scipy.integrate import quad
 from scipy.optimize import brentq
 
 from solver import Box, Interaction, Material, Simulation, SimulationError
+from solver.bulk_tests import flank_fit, pour
 
 REF4 = Path("/work/shared/references/chung-ooi-test4")
 RIGID = Material("rigid", density=1000.0, youngs_modulus=1e30, poisson_ratio=0.3)
@@ -526,7 +526,7 @@ def heap_angle(rolling_friction: float, n_batches: int = 24, seed: int = 0) -> f
     pour(sim, column, (0.95 * R_HEAP, 1.05 * R_HEAP), "grain", batches=n_batches, count=40,
          interval=0.06, settle=0.6, first_seed=seed)  # fmt: skip
     assert sim.kinetic_energy() < 1e-6
-    return flank_angle(sim.positions, 0.09, 2 * R_HEAP)
+    return flank_fit(sim.positions, 0.09, 2 * R_HEAP).angle_deg
 
 
 @pytest.mark.slow

@@ -1,0 +1,35 @@
+"""Bulk tests of a material in the engine, as a calibration lab runs them.
+
+Each test is a function that takes a :class:`solver.materials.BulkMaterial` at its own particles
+or coarse-grained (``scale``, ``youngs_modulus``: the numbers a fidelity preset resolves for a
+conveyor) and returns a frozen result with ``to_dict()``:
+
+* :func:`poured_heap` -> :class:`HeapResult`: the angle of repose of a poured quasi-2D heap, from
+  straight-line fits to its flanks (:func:`flank_fit`).
+* :func:`poured_bulk_density` -> :class:`BulkDensityResult`: the bulk density of a poured bed
+  clear of the floor and the surface (:func:`slab_packing`).
+* :func:`fit_yield_locus` -> :class:`YieldLocus`: the Mohr-Coulomb line through shear-test
+  points.
+
+Each result's ``run`` (:class:`RunRecord`) says how it ran: particles, scale, modulus, final
+kinetic energy, cost. :func:`pour` is the pour they share, for scenes built by hand.
+"""
+
+from ._bulk_density import BulkDensityResult, poured_bulk_density, slab_packing
+from ._heap import FlankFit, HeapResult, flank_fit, poured_heap
+from ._pour import RunRecord, pour
+from ._yield_locus import YieldLocus, fit_yield_locus
+
+__all__ = [
+    "BulkDensityResult",
+    "FlankFit",
+    "HeapResult",
+    "RunRecord",
+    "YieldLocus",
+    "fit_yield_locus",
+    "flank_fit",
+    "pour",
+    "poured_bulk_density",
+    "poured_heap",
+    "slab_packing",
+]
