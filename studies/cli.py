@@ -9,8 +9,10 @@ stdout, diagnostics through `logging` (`-v` / `-q`).
 from __future__ import annotations
 
 import argparse
+import contextlib
 import importlib
 import logging
+import signal
 import sys
 
 COMMAND_MODULES = (
@@ -82,8 +84,38 @@ def _configure_logging(verbose: int, quiet: bool) -> None:
     )
 
 
+class Terminated(KeyboardInterrupt):
+    """SIGTERM (a scheduler's or `kill`'s stop) taken as an interrupt, so that a run stops its
+    workers and keeps its finished points exactly as after Ctrl-C."""
+
+
+def _raise_terminated(signum, frame):
+    raise Terminated(f"signal {signum}")
+
+
+@contextlib.contextmanager
+def _sigterm_as_interrupt():
+    """While the command runs, SIGTERM raises `Terminated` in the main thread (elsewhere, or
+    where signals cannot be set, nothing changes); the previous handler is restored after."""
+    try:
+        previous = signal.signal(signal.SIGTERM, _raise_terminated)
+    except ValueError:  # not the main thread
+        yield
+        return
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
 def main(argv: list[str] | None = None) -> int:
-    """Entry point of the `screwdoe` console script; returns the exit status."""
+    """Entry point of the `screwdoe` console script; returns the exit status (2 for refused
+    input, 130 after an interrupt, 143 after SIGTERM)."""
+    with _sigterm_as_interrupt():
+        return _main(argv)
+
+
+def _main(argv: list[str] | None) -> int:
     try:
         from studies._installation import broken_packages
 
@@ -100,9 +132,9 @@ def main(argv: list[str] | None = None) -> int:
     except (UsageError, ValueError, OSError) as exc:
         print(f"screwdoe: error: {_one_line(exc)}", file=sys.stderr)
         return 2
-    except KeyboardInterrupt:
+    except KeyboardInterrupt as exc:
         print("screwdoe: interrupted; finished work is kept", file=sys.stderr)
-        return 130
+        return 143 if isinstance(exc, Terminated) else 130
 
 
 def _one_line(exc: BaseException) -> str:

@@ -91,3 +91,15 @@ def sleep_for(seconds: float) -> float:
 
     time.sleep(seconds)
     return os.getpid()
+
+
+def sleeping_conveyor(inputs):
+    """`analytic_conveyor`, except that every call after the first (marked by the file named in
+    the environment variable SCREWDOE_TEST_MARKER) sleeps 300 s first: a study whose second
+    point runs long enough to be stopped."""
+    marker = os.environ["SCREWDOE_TEST_MARKER"]
+    if os.path.exists(marker):
+        time.sleep(300.0)
+    else:
+        open(marker, "w").close()
+    return analytic_conveyor(inputs)
