@@ -8,8 +8,9 @@ conveyor) and returns a frozen result with ``to_dict()``:
   straight-line fits to its flanks (:func:`flank_fit`).
 * :func:`poured_bulk_density` -> :class:`BulkDensityResult`: the bulk density of a poured bed
   clear of the floor and the surface (:func:`slab_packing`).
-* :func:`fit_yield_locus` -> :class:`YieldLocus`: the Mohr-Coulomb line through shear-test
-  points.
+* :func:`direct_shear` -> :class:`ShearBoxResult`: a direct shear box at several normal
+  stresses, peak and steady shear stress (:class:`ShearTest`), and the Mohr-Coulomb yield loci
+  (:func:`fit_yield_locus` -> :class:`YieldLocus`).
 
 Each result's ``run`` (:class:`RunRecord`) says how it ran: particles, scale, modulus, final
 kinetic energy, cost. :func:`pour` is the pour they share, for scenes built by hand.
@@ -18,6 +19,7 @@ kinetic energy, cost. :func:`pour` is the pour they share, for scenes built by h
 from ._bulk_density import BulkDensityResult, poured_bulk_density, slab_packing
 from ._heap import FlankFit, HeapResult, flank_fit, poured_heap
 from ._pour import RunRecord, pour
+from ._shear_box import ShearBoxResult, ShearTest, direct_shear
 from ._yield_locus import YieldLocus, fit_yield_locus
 
 __all__ = [
@@ -25,7 +27,10 @@ __all__ = [
     "FlankFit",
     "HeapResult",
     "RunRecord",
+    "ShearBoxResult",
+    "ShearTest",
     "YieldLocus",
+    "direct_shear",
     "fit_yield_locus",
     "flank_fit",
     "pour",
