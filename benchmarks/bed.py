@@ -81,15 +81,24 @@ def engine_bytes(sim) -> int:
     """
     total = 0
     for name, value in vars(sim).items():
-        if isinstance(value, np.ndarray):
-            total += value.nbytes
-        elif isinstance(value, tuple):
+        if name == "_bufs":
             arrays = [v for v in value if isinstance(v, np.ndarray)]
-            if name == "_bufs":
-                total += sum(a.nbytes // a.shape[0] for a in arrays[:2])
-                arrays = arrays[2:]
-            total += sum(a.nbytes for a in arrays)
+            total += sum(a.nbytes // a.shape[0] for a in arrays[:2])
+            total += sum(a.nbytes for a in arrays[2:])
+        elif name in ("_meshes", "_flux"):  # components: mesh walls, flux planes
+            total += sum(_nbytes(v) for v in vars(value).values())
+        else:
+            total += _nbytes(value)
     return total
+
+
+def _nbytes(value) -> int:
+    """Bytes of the arrays in ``value``: an array or a (named, nested) tuple of them."""
+    if isinstance(value, np.ndarray):
+        return value.nbytes
+    if isinstance(value, tuple):
+        return sum(_nbytes(v) for v in value)
+    return 0
 
 
 def main(argv=None) -> int:

@@ -15,7 +15,7 @@ from .regions import Annulus, Box, Cylinder  # noqa: E402, F401
 # isort: split
 # mesh walls, wall loads, flux planes; the bulk-material model and catalogue
 from . import materials  # noqa: E402, F401
-from ._mesh_walls import FluxPlane  # noqa: E402, F401
+from ._flux import FluxPlane  # noqa: E402, F401
 from .materials import BulkMaterial  # noqa: E402, F401
 
 # isort: split

@@ -12,7 +12,8 @@ import numpy as np
 import pandas as pd
 
 from . import _law, _neighbors, _regions, _step, config
-from ._mesh_walls import MeshWallsMixin
+from ._flux import FluxPlane, FluxPlanes
+from ._mesh_walls import Meshes
 from ._properties import (
     COHESION_MODELS,
     PAIR_DTYPE,
@@ -24,7 +25,8 @@ from ._properties import (
     rayleigh_time,
     resolve_interaction,
 )
-from ._walls import PLANE
+from ._triangles import MeshTopology, _as_mesh_arrays
+from ._walls import MESH, PLANE, WallHistory, append_wall, no_walls
 
 _ROLLING_CODES = {"constant-torque": _law.ROLL_CONSTANT, "epsd": _law.ROLL_EPSD}
 _COHESION_CODES = {None: _law.COH_NONE, "jkr": _law.COH_JKR, "adhesion": _law.COH_ADHESION}
@@ -110,12 +112,13 @@ def _vec3(name, value):
     return arr
 
 
-class Simulation(MeshWallsMixin):
+class Simulation:
     """A DEM simulation of spheres with plane and triangle-mesh walls and periodic boundaries.
 
-    Mesh walls, wall power and per-triangle fields, flux planes and VTK output come from
-    :class:`solver._mesh_walls.MeshWallsMixin` (``add_mesh``, ``wall_power``, ``wall_fields``,
-    ``reset_wall_fields``, ``add_flux_plane``, ``flux_mass``, ``write_vtk``).
+    Mesh walls and their per-triangle fields are kept by a :class:`solver._mesh_walls.Meshes`
+    component, flux planes by a :class:`solver._flux.FluxPlanes` component; the methods here
+    (``add_mesh``, ``wall_power``, ``wall_fields``, ``reset_wall_fields``, ``add_flux_plane``,
+    ``flux_mass``, ``write_vtk``) validate and delegate to them.
 
     Parameters
     ----------
@@ -267,17 +270,11 @@ class Simulation(MeshWallsMixin):
         self._n_slots = int(slots)
         self._wkey = np.zeros(0, dtype=np.int64)
         self._whist = np.zeros((0, _law.HIST_WIDTH))
-        # walls
+        # walls: handles, the kernels' table (solver._walls.Walls), the mesh walls
         self._walls: list[Wall] = []
-        self._w_kind = np.zeros(0, dtype=np.int64)
-        self._w_point = z3.copy()
-        self._w_normal = z3.copy()
-        self._w_origin = z3.copy()
-        self._w_mat = np.zeros(0, dtype=np.int64)
-        self._w_vel = z3.copy()
-        self._w_omg = z3.copy()
-        self._wall_force = z3.copy()
-        self._wall_torque = z3.copy()
+        self._wall_table = no_walls()
+        self._meshes = Meshes()
+        self._flux = FluxPlanes()
         # outlets
         self._outlets: list[Outlet] = []
         self._out_kind = np.zeros(0, dtype=np.int64)
@@ -294,7 +291,6 @@ class Simulation(MeshWallsMixin):
         self._skin = 0.0
         self._range_extra = 0.0
         self.rebuild_count = 0
-        self._mesh_init()
 
     # ------------------------------------------------------------------ setup
     def _material_index(self, name, field="material"):
@@ -444,7 +440,7 @@ class Simulation(MeshWallsMixin):
         self._whist = np.concatenate([self._whist, np.zeros((k * self._n_slots, _law.HIST_WIDTH))])
         if k:
             self._particle_mats.add(mi)
-        self._mesh_on_add(k)
+        self._flux.on_add(k, self._pos, self._period)
         self._stale = True
         return ids
 
@@ -475,15 +471,7 @@ class Simulation(MeshWallsMixin):
         idx = len(self._walls)
         wall = Wall(index=idx, kind="plane", material=material, name=name or f"plane{idx}")
         self._walls.append(wall)
-        self._w_kind = np.append(self._w_kind, PLANE)
-        self._w_point = np.vstack([self._w_point, p])
-        self._w_normal = np.vstack([self._w_normal, n / norm])
-        self._w_origin = np.vstack([self._w_origin, p])
-        self._w_mat = np.append(self._w_mat, mi)
-        self._w_vel = np.vstack([self._w_vel, np.zeros(3)])
-        self._w_omg = np.vstack([self._w_omg, np.zeros(3)])
-        self._wall_force = np.vstack([self._wall_force, np.zeros(3)])
-        self._wall_torque = np.vstack([self._wall_torque, np.zeros(3)])
+        self._wall_table = append_wall(self._wall_table, PLANE, p, n / norm, p, mi)
         self._stale = True
         return wall
 
@@ -622,11 +610,11 @@ class Simulation(MeshWallsMixin):
             self._whist = np.ascontiguousarray(
                 self._whist.reshape(n, -1)[perm].reshape(k * s, self._whist.shape[1])
             )
-        self._mesh_on_permute(perm)
+        self._flux.on_permute(perm)
 
     def _rebuild(self):
         cut_extra = self._cut_extra()
-        self._mesh_wrap()  # wrap_positions, counting periodic images for flux planes
+        self._flux.wrap(self._pos, self._box_lo, self._period)  # counting periodic images
         n = self._pos.shape[0]
         r_max = float(self._rad.max()) if n else 0.0
         cell = 2.0 * r_max + cut_extra
@@ -663,16 +651,17 @@ class Simulation(MeshWallsMixin):
         self._bounds = np.linspace(0, n, t + 1).round().astype(np.int64)
         # chunk t reads and writes only rows bounds[t] .. bounds[t + 1] - 1 of fb[t], tb[t]:
         # np.zeros leaves the other rows as untouched (non-resident) pages
-        if self._bufs is None or self._bufs[0].shape[:2] != (t, n) or self._bufs[2].shape[1] != nw:
+        old = self._bufs
+        if old is None or old.force.shape[:2] != (t, n) or old.wall_force.shape[1] != nw:
             fb, tb = np.zeros((t, n, 3)), np.zeros((t, n, 3))
             wb = (np.zeros((t, nw, 3)), np.zeros((t, nw, 3)), np.zeros((t, _step.N_STATS)))
         else:
-            fb, tb, wb = self._bufs[0], self._bufs[1], self._bufs[2:5]
-        self._bufs = None  # free the old spill layout before the new one is made
+            fb, tb, wb = old.force, old.torque, (old.wall_force, old.wall_torque, old.stats)
+        self._bufs = old = None  # free the old spill layout before the new one is made
         spill_base, in_start, in_row = _step.spill_layout(self._start, self._nbr, self._bounds)
         spill = np.zeros((in_row.shape[0], 6))
-        self._bufs = (fb, tb, *wb, spill, spill_base, in_start, in_row)
-        self._mesh_on_rebuild(t)
+        self._bufs = _step.ForceBuffers(fb, tb, *wb, spill, spill_base, in_start, in_row)
+        self._meshes.on_rebuild(t, self._wall_table, self._rad, self._range_extra, self.time)
 
     def _check_initial_overlaps(self):
         new = self._is_new
@@ -687,16 +676,19 @@ class Simulation(MeshWallsMixin):
                 f"radius, got {ratio:.3g} between particles {int(self._pid[i])} and "
                 f"{int(self._pid[j])}; place them further apart (e.g. with Simulation.fill)"
             )
-        ratio, k = self._mesh_initial_overlaps(new)
+        ratio, k = self._meshes.initial_overlaps(
+            new, self._pos, self._wall_table, self._rad, self._range_extra, self.time
+        )
         if ratio > config.INITIAL_OVERLAP_LIMIT:
             raise ValueError(
                 f"initial overlap must be <= {config.INITIAL_OVERLAP_LIMIT:.0%} of the radius, "
                 f"got {ratio:.3g} between particle {int(self._pid[k])} and a mesh wall"
             )
+        table = self._wall_table
         for w, wall in enumerate(self._walls):
-            if self._w_kind[w] != PLANE:
+            if table.kind[w] != PLANE:
                 continue
-            d = (self._pos[new] - self._w_point[w]) @ self._w_normal[w]
+            d = (self._pos[new] - table.point[w]) @ table.normal[w]
             r = self._rad[new]
             ratio = np.where(d > -r, (r - d) / r, 0.0)
             if ratio.size and ratio.max() > config.INITIAL_OVERLAP_LIMIT:
@@ -709,37 +701,40 @@ class Simulation(MeshWallsMixin):
         self._is_new[:] = False
 
     # -------------------------------------------------------------------- run
+    def _mesh_data(self):
+        return self._meshes.data(self._wall_table, self._rad, self._range_extra, self.time)
+
     def _args_common(self):
-        state = (self._pos, self._vel, self._omg, self._rad, self._mass, self._inertia, self._mat)
-        nbl = (self._start, self._nbr, self._hist)
-        walls = (
-            self._w_kind, self._w_point, self._w_normal, self._w_origin, self._w_mat,
-            self._w_vel, self._w_omg,
-        )  # fmt: skip
-        return state, nbl, self._mesh_walls_tuple(walls), (self._wkey, self._whist)
+        """The kernels' named groups: particle state, neighbour list, walls, mesh walls and
+        wall history."""
+        state = _step.ParticleState(
+            self._pos, self._vel, self._omg, self._rad, self._mass, self._inertia, self._mat
+        )
+        nbl = _step.NeighborList(self._start, self._nbr, self._hist)
+        mesh_walls = self._mesh_data()
+        return state, nbl, self._wall_table, mesh_walls, WallHistory(self._wkey, self._whist)
 
     def _forces_only(self, dt):
-        state, nbl, walls, wh = self._args_common()
-        self._mesh_sync_omega()
+        state, nbl, walls, mesh_walls, wh = self._args_common()
+        self._meshes.sync_omega(self.time, walls)
         self._kernels[1](
-            self._prm, state, self._frc, self._trq, nbl, walls,
-            wh, self._bufs, self._wall_force, self._wall_torque, self._bounds, self._period, dt,
-            self.gravity, float(np.linalg.norm(self.gravity)), self._range_extra, self._run_stats,
+            self._prm, state, self._frc, self._trq, nbl, walls, mesh_walls, wh, self._bufs,
+            self._bounds, self._period, dt, self.gravity, float(np.linalg.norm(self.gravity)),
+            self._range_extra, self._run_stats,
         )  # fmt: skip
 
     def _advance(self, nsteps, resume, dt):
-        self._args_common()
-        self._mesh_before_advance(nsteps, dt)
-        state, nbl, walls, wh = self._args_common()
+        self._mesh_data()
+        self._meshes.before_advance(nsteps, dt, self.time, self._wall_table)
+        state, nbl, walls, mesh_walls, wh = self._args_common()
         result = self._kernels[0](
             int(nsteps), bool(resume), self._prm, state,
-            self._inv_mass, self._inv_inertia, self._frc, self._trq, self._xref, nbl, walls, wh,
-            self._bufs, self._wall_force, self._wall_torque, self._bounds, self._period, dt,
-            self.gravity, float(np.linalg.norm(self.gravity)), self._range_extra,
-            0.5 * self._skin, self.overlap_stop, self._out_kind, self._out_data,
-            self._run_stats,
+            self._inv_mass, self._inv_inertia, self._frc, self._trq, self._xref, nbl, walls,
+            mesh_walls, wh, self._bufs, self._bounds, self._period, dt, self.gravity,
+            float(np.linalg.norm(self.gravity)), self._range_extra, 0.5 * self._skin,
+            self.overlap_stop, self._out_kind, self._out_data, self._run_stats,
         )  # fmt: skip
-        self._mesh_after_advance()
+        self._meshes.after_advance()
         return result
 
     def _warm_up(self) -> float:
@@ -806,7 +801,11 @@ class Simulation(MeshWallsMixin):
         t0 = time.perf_counter()
         rebuilds0 = self.rebuild_count
         deleted = 0
-        if self._stale or self._bufs is None or self._bufs[0].shape[0] != numba.get_num_threads():
+        if (
+            self._stale
+            or self._bufs is None
+            or self._bufs.force.shape[0] != numba.get_num_threads()
+        ):
             self._rebuild()
             self._check_initial_overlaps()
             self._forces_only(dt)
@@ -891,7 +890,7 @@ class Simulation(MeshWallsMixin):
             hit = _mask_inside(self._out_kind[k], self._out_data[k], self._pos)
             inside[hit] = k
         gone = inside >= 0
-        self._mesh_on_delete(gone)
+        self._flux.on_delete(gone, self._pos, self._period, self._mass)
         for k in range(len(self._outlets)):
             sel = inside == k
             self._out_mass[k] += float(self._mass[sel].sum())
@@ -1021,16 +1020,237 @@ class Simulation(MeshWallsMixin):
 
     def wall_force(self, wall) -> np.ndarray:
         """(3,) float, N: total force the particles exert on ``wall`` at the last step."""
-        return self._wall_force[self._wall_index(wall)].copy()
+        return self._wall_table.force[self._wall_index(wall)].copy()
 
     def wall_torque(self, wall) -> np.ndarray:
         """(3,) float, N m: torque of the particles on ``wall`` about its origin, last step."""
-        return self._wall_torque[self._wall_index(wall)].copy()
+        return self._wall_table.torque[self._wall_index(wall)].copy()
 
     @property
     def walls(self) -> list:
         """The wall handles."""
         return list(self._walls)
+
+    # ------------------------------------------------------------ mesh walls
+    def add_mesh(self, mesh, material, name=None, axis=(1.0, 0.0, 0.0), origin=(0.0, 0.0, 0.0),
+                 angular_velocity=None, *, wear_coefficient=None, hardness=None):  # fmt: skip
+        """Add a rigid triangle-mesh wall, static or rotating about a fixed axis.
+
+        Parameters
+        ----------
+        mesh : trimesh.Trimesh or tuple of ((nv, 3) float, (nt, 3) int)
+            The surface at t = 0, m (world frame). Triangles are two-sided.
+        material : str
+            Wall material name (its pairs come from the interaction table).
+        name : str, optional
+            Wall name (default ``mesh<k>``).
+        axis : (3,) float
+            Rotation axis direction (normalised).
+        origin : (3,) float
+            A point on the rotation axis, m; also the torque reference of :meth:`wall_torque`.
+        angular_velocity : float or callable, optional
+            rad/s about ``axis`` (right-handed), or ``f(t) -> rad/s``; static when omitted.
+        wear_coefficient, hardness : float, optional
+            Archard k (dimensionless) and hardness H (Pa) of the wall for
+            :meth:`wall_fields`; default the mild-steel values of ``solver.materials``
+            (k = 7e-3, H = 186 kgf/mm2).
+
+        Returns
+        -------
+        Wall
+            Handle for :meth:`wall_force`, :meth:`wall_torque`, :meth:`wall_power`,
+            :meth:`wall_fields`.
+
+        Raises
+        ------
+        ValueError
+            Bad mesh arrays, zero-length axis, non-finite origin, unknown material, a rotating
+            mesh in a simulation periodic along an axis other than its rotation axis.
+
+        Notes
+        -----
+        A mesh that lies within the period of a periodic axis (and rotates, if at all, about
+        that axis) is treated as periodic: its vertices on the two seam faces are identified
+        and contacts see its periodic images, so a flight spanning whole pitches has no seam.
+        """
+        from .materials import STEEL_ARCHARD_WEAR_COEFFICIENT, STEEL_HARDNESS
+
+        ax = _vec3("axis", axis)
+        norm = float(np.linalg.norm(ax))
+        if norm == 0.0:
+            raise ValueError(f"axis must have non-zero length, got {tuple(axis)!r}")
+        ax = ax / norm
+        org = _vec3("origin", origin)
+        moving = angular_velocity is not None
+        if moving and not callable(angular_velocity):
+            value = float(angular_velocity)
+            if not math.isfinite(value):
+                raise ValueError(f"angular_velocity must be finite rad/s, got {angular_velocity!r}")
+        k_w = STEEL_ARCHARD_WEAR_COEFFICIENT if wear_coefficient is None else wear_coefficient
+        h_w = STEEL_HARDNESS if hardness is None else hardness
+        for fname, value in (("wear_coefficient", k_w), ("hardness", h_w)):
+            if not (math.isfinite(value) and value > 0):
+                raise ValueError(f"{fname} must be > 0, got {value!r}")
+        mi = self._material_index(material)
+        vertices, faces = _as_mesh_arrays(mesh)
+        periodic = None
+        for a, key in enumerate("xyz"):
+            if self._period[a] <= 0:
+                continue
+            lo, hi = self._box_lo[a], self._box_lo[a] + self._period[a]
+            tol = 1e-9 * max(self._period[a], float(np.ptp(vertices, axis=0).max()))
+            inside = vertices[:, a].min() >= lo - tol and vertices[:, a].max() <= hi + tol
+            along = abs(abs(ax[a]) - 1.0) < 1e-12
+            if moving and not along:
+                raise ValueError(
+                    f"axis of a rotating mesh must be the periodic axis {key!r} of this "
+                    f"simulation, got {tuple(axis)!r}"
+                )
+            if inside and periodic is None:
+                periodic = (a, lo, hi)
+        topo = MeshTopology((vertices, faces), periodic=periodic)
+        for other in self._particle_mats:
+            self._resolve(other, mi)
+        idx = len(self._walls)
+        wall = Wall(index=idx, kind="mesh", material=material, name=name or f"mesh{idx}")
+        self._walls.append(wall)
+        self._wall_table = append_wall(self._wall_table, MESH, org, np.zeros(3), org, mi)
+        self._meshes.add(idx, topo, org, ax, angular_velocity, k_w, h_w, self.time)
+        self._stale = True
+        return wall
+
+    def _mesh_index(self, wall) -> int:
+        idx = self._wall_index(wall)
+        found = self._meshes.find(idx)
+        if found is None:
+            raise ValueError(f"wall must be a mesh wall (add_mesh), got {self._walls[idx].name!r}")
+        return found[0]
+
+    def wall_angular_velocity(self, wall) -> np.ndarray:
+        """(3,) float, rad/s: the wall's angular velocity vector at the last step."""
+        return self._wall_table.angular_velocity[self._wall_index(wall)].copy()
+
+    def wall_power(self, wall) -> float:
+        """Instantaneous power delivered by the wall to the particles, W.
+
+        The torque the particles exert on the wall (about its origin) dotted with the wall's
+        angular velocity, with the sign flipped so that a wall driving the bulk gives a
+        positive power: P = -M_wall . omega (the drive supplies +P).
+        """
+        idx = self._wall_index(wall)
+        table = self._wall_table
+        return float(-table.torque[idx] @ table.angular_velocity[idx])
+
+    def wall_fields(self, wall):
+        """Per-triangle fields of a mesh wall since the last :meth:`reset_wall_fields`.
+
+        Returns
+        -------
+        pandas.DataFrame
+            Index ``triangle``; columns area (m2), normal_work (J), shear_work (J),
+            shear_intensity (W/m2, seed 004 eq. 4), archard_wear (m3), archard_depth (m),
+            contacts, contact_time (s), mean_force_x/y/z (N, body frame: the mesh as given at
+            t = 0; seed 004 eq. 5).
+
+        Raises
+        ------
+        ValueError
+            Not a mesh wall, or an empty window (no time since the reset).
+        """
+        return self._meshes.fields_frame(self._mesh_index(wall), self.time)
+
+    def reset_wall_fields(self, wall=None):
+        """Start a new averaging window for ``wall`` (every mesh wall when None)."""
+        if wall is None:
+            targets = range(len(self._meshes.specs))
+        else:
+            targets = [self._mesh_index(wall)]
+        self._meshes.reset_fields(targets, self.time)
+
+    def nodal_forces(self, wall):
+        """Mean force of each triangle split over its vertices (see `solver._wall_fields`)."""
+        from ._wall_fields import nodal_forces
+
+        spec = self._meshes.specs[self._mesh_index(wall)]
+        f = self.wall_fields(wall)
+        return nodal_forces(
+            spec.topology.vertices, spec.topology.faces,
+            f[["mean_force_x", "mean_force_y", "mean_force_z"]].to_numpy(),
+        )  # fmt: skip
+
+    def mesh_vertices(self, wall) -> np.ndarray:
+        """(nv, 3) float, m: the mesh's vertices in the world frame at the current time."""
+        return self._meshes.vertices(self._mesh_index(wall))
+
+    # ------------------------------------------------------------------- flux
+    def add_flux_plane(self, point, normal) -> FluxPlane:
+        """Count the signed mass crossing the plane through ``point`` (m) along ``normal``.
+
+        Crossings along the normal count positive, back-flow negative; a particle that goes
+        back and forth counts only its net crossings. With a periodic axis along which the
+        normal has a component, the plane's periodic images count too (a particle circulating
+        through the period crosses once per lap); a periodic wrap is never a crossing.
+
+        Returns
+        -------
+        FluxPlane
+            Handle for :meth:`flux_mass` and :meth:`reset_flux`.
+
+        Raises
+        ------
+        ValueError
+            Non-finite point, zero normal, or a normal with components along two periodic
+            axes (the plane's images would be dense).
+        """
+        p = _vec3("point", point)
+        n = _vec3("normal", normal)
+        norm = float(np.linalg.norm(n))
+        if norm == 0.0:
+            raise ValueError(f"normal must have non-zero length, got {tuple(normal)!r}")
+        return self._flux.add(p, n / norm, self._pos, self._period)
+
+    def flux_mass(self, flux) -> float:
+        """Signed mass (kg) through the flux plane since it was added or last reset."""
+        return self._flux.mass(self._flux.index(flux), self._pos, self._period, self._mass)
+
+    def reset_flux(self, flux) -> None:
+        """Restart the count of :meth:`flux_mass` at zero."""
+        self._flux.reset(self._flux.index(flux), self._pos, self._period)
+
+    # -------------------------------------------------------------------- VTK
+    def write_vtk(self, directory, *, step=None, binary=True):
+        """Write particles (.vtp) and every mesh wall with its per-triangle fields (.vtu).
+
+        Parameters
+        ----------
+        directory : str or Path
+            Created if missing.
+        step : int, optional
+            Suffix of the file names (default: the current step count).
+        binary : bool
+            Appended raw binary (default) or ASCII data.
+
+        Returns
+        -------
+        list of Path
+            The files written: particles first, then one per mesh wall.
+        """
+        from pathlib import Path
+
+        from .vtk import write_particles
+
+        d = Path(directory)
+        d.mkdir(parents=True, exist_ok=True)
+        k = self.step_count if step is None else int(step)
+        files = [
+            write_particles(
+                d / f"particles_{k:08d}.vtp", self.positions, self.radii,
+                velocity=self.velocities, angular_velocity=self.angular_velocities,
+                ids=self.ids, point_data={"mass": self.masses}, binary=binary,
+            )
+        ]  # fmt: skip
+        names = [w.name for w in self._walls]
+        return files + self._meshes.write_vtk(d, names, k, self.time, binary)
 
 
 def _regions_box_far():

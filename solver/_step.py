@@ -15,15 +15,63 @@ write the same memory, and the same thread count always gives the same result.
 from __future__ import annotations
 
 import math
+from collections import namedtuple
 
 import numpy as np
 from numba import literally, njit, prange
 
-from ._law import contact_law_dissipation, interaction_range
-from ._mesh_walls import advance_meshes, mesh_walls_chunk
+from ._law import (
+    COH_ADHESION,
+    COH_JKR,
+    COH_NONE,
+    H_TANGENTIAL,
+    H_TOUCH,
+    ROLL_CONSTANT,
+    ROLL_EPSD,
+    contact_law_dissipation,
+    interaction_range,
+)
+from ._mesh_kernels import advance_meshes, mesh_walls_chunk
 from ._neighbors import min_image
 from ._regions import inside_region
 from ._walls import walls_chunk
+
+ParticleState = namedtuple(
+    "ParticleState",
+    [
+        "pos",  # (n, 3) float: centres, m
+        "vel",  # (n, 3) float: velocities, m/s
+        "omg",  # (n, 3) float: angular velocities, rad/s
+        "rad",  # (n,) float: radii, m
+        "mass",  # (n,) float, kg
+        "inertia",  # (n,) float: moments of inertia, kg m2
+        "mat",  # (n,) int64: material indices
+    ],
+)
+
+NeighborList = namedtuple(
+    "NeighborList",
+    [
+        "start",  # (n + 1,) int64: CSR offsets of the half list
+        "nbr",  # (m,) int32: partner j of each entry (j > i in the cell-sorted order)
+        "hist",  # (m, HIST_WIDTH) float: the contact law's history of each entry
+    ],
+)
+
+ForceBuffers = namedtuple(
+    "ForceBuffers",
+    [
+        "force",  # (T, n, 3) float: particle forces of chunk t in rows bounds[t] .. , N
+        "torque",  # (T, n, 3) float: particle torques, N m
+        "wall_force",  # (T, nw, 3) float: wall forces per chunk, N
+        "wall_torque",  # (T, nw, 3) float: wall torques about their origins per chunk, N m
+        "stats",  # (T, N_STATS) float: per-chunk counters (S_* columns)
+        "spill",  # (S, 6) float: reactions on partners in later chunks, N and N m
+        "spill_base",  # (T + 1,) int64: first spill row of each chunk
+        "in_start",  # (n + 1,) int64: CSR offsets of the spill rows aimed at each particle
+        "in_row",  # (S,) int64: those rows, increasing
+    ],
+)
 
 # stats columns per chunk
 S_PAIR_CONTACTS = 0
@@ -80,7 +128,7 @@ def _pair_forces_chunk(
             reach = rsum + range_extra
             d2 = dx * dx + dy * dy + dz * dz
             if d2 >= reach * reach:
-                if hist[e, 0] != 0.0 or hist[e, 6] != 0.0:
+                if hist[e, H_TANGENTIAL] != 0.0 or hist[e, H_TOUCH] != 0.0:
                     for k in range(hist.shape[1]):
                         hist[e, k] = 0.0
                 continue
@@ -158,8 +206,8 @@ def _pair_forces_chunk(
 
 @njit(cache=True, parallel=True)
 def compute_forces(
-    rolling, cohesion, prm, state, nbl, walls, wall_hist, bufs, bounds, period, dt, g_mag,
-    range_extra,
+    rolling, cohesion, prm, state, nbl, walls, meshes, triangles, hits, fields, wall_hist, bufs,
+    bounds, period, dt, g_mag, range_extra,
 ):  # fmt: skip
     """Contact forces and torques of one step into the thread buffers (see module doc).
 
@@ -169,20 +217,17 @@ def compute_forces(
         Law slots (compile-time constants).
     prm : (n_mat, n_mat) PAIR_DTYPE
         Pair parameters.
-    state : tuple
-        pos (n, 3) m, vel (n, 3) m/s, omg (n, 3) rad/s, rad (n,) m, mass (n,) kg,
-        inertia (n,) kg m2, mat (n,) int64.
-    nbl : tuple
-        start (n + 1,) int64, nbr (m,) int32, hist (m, HIST_WIDTH) float.
-    walls : tuple
-        Wall arrays (see ``solver._walls``).
-    wall_hist : tuple
-        key (n * S,) int64, hist (n * S, HIST_WIDTH) float.
-    bufs : tuple
-        fb (T, n, 3) N, tb (T, n, 3) N m (chunk t uses rows bounds[t] .. bounds[t + 1] - 1 of
-        fb[t], tb[t]), wfb (T, nw, 3) N, wtb (T, nw, 3) N m, stats (T, N_STATS), then the spill
-        layout of :func:`spill_layout`: spill (S, 6) N and N m, spill_base (T + 1,) int64,
-        in_start (n + 1,) int64, in_row (S,) int64.
+    state : ParticleState
+    nbl : NeighborList
+    walls : solver._walls.Walls
+        Every wall (planes and meshes), with the wall loads of the last step.
+    meshes, triangles, hits, fields : MeshSet, MeshArrays, ContactBuffer, WallFieldBuffers
+        The four parts of ``solver._mesh_kernels.MeshWalls`` (flat: parallel regions take no
+        nested tuples).
+    wall_hist : solver._walls.WallHistory
+    bufs : ForceBuffers
+        Chunk t uses rows bounds[t] .. bounds[t + 1] - 1 of force[t], torque[t]; the spill
+        layout is :func:`spill_layout`'s.
     bounds : (T + 1,) int64
         Chunk boundaries over particles.
     period : (3,) float
@@ -194,10 +239,9 @@ def compute_forces(
     cohesion = literally(cohesion)
     pos, vel, omg, rad, mass, inertia, mat = state
     start, nbr, hist = nbl
-    wkey, whist = wall_hist
-    fb, tb, wfb, wtb, stats = bufs[0], bufs[1], bufs[2], bufs[3], bufs[4]
-    spill, spill_base = bufs[5], bufs[6]
-    n_slots = wkey.shape[0] // max(pos.shape[0], 1)
+    fb, tb, wfb, wtb, stats = bufs.force, bufs.torque, bufs.wall_force, bufs.wall_torque, bufs.stats
+    spill, spill_base = bufs.spill, bufs.spill_base
+    n_slots = wall_hist.key.shape[0] // max(pos.shape[0], 1)
     n_chunks = bounds.shape[0] - 1
     for t in prange(n_chunks):
         lo = bounds[t]
@@ -212,14 +256,13 @@ def compute_forces(
             period, fb, tb, spill, spill_base[t], t, lo, hi, dt, g_mag, range_extra,
         )  # fmt: skip
         nwall, status, wovl, wdis = walls_chunk(
-            rolling, cohesion, prm, walls, state, wall_hist, n_slots, (fb, tb, wfb, wtb), t,
-            lo, hi, dt, g_mag,
+            rolling, cohesion, prm, walls, state, wall_hist, n_slots, bufs, t, lo, hi, dt, g_mag,
         )  # fmt: skip
         if wovl > max_ovl:
             max_ovl = wovl
         nmesh, mstatus, movl, mdis = mesh_walls_chunk(
-            rolling, cohesion, prm, walls, state, wall_hist, n_slots, (fb, tb, wfb, wtb), t,
-            lo, hi, dt, g_mag,
+            rolling, cohesion, prm, walls, meshes, triangles, hits, fields, state, wall_hist,
+            n_slots, bufs, t, lo, hi, dt, g_mag,
         )  # fmt: skip
         nwall += nmesh
         if movl > max_ovl:
@@ -237,7 +280,7 @@ def compute_forces(
 @njit(cache=True)
 def wall_overlap_max(walls, pos, rad, lo, hi):
     """Largest wall overlap ratio delta / r over particles lo .. hi - 1 (planes)."""
-    kind, point, normal = walls[0], walls[1], walls[2]
+    kind, point, normal = walls.kind, walls.point, walls.normal
     best = 0.0
     for i in range(lo, hi):
         for w in range(kind.shape[0]):
@@ -302,8 +345,8 @@ def spill_layout(start, nbr, bounds):
 def _total_load(bufs, mass, gravity, t, i):
     """Force (N) and torque (N m) on particle i of chunk t: its own chunk row, then its incoming
     spill rows in increasing order, plus gravity."""
-    fb, tb = bufs[0], bufs[1]
-    spill, in_start, in_row = bufs[5], bufs[7], bufs[8]
+    fb, tb = bufs.force, bufs.torque
+    spill, in_start, in_row = bufs.spill, bufs.in_start, bufs.in_row
     fx = fb[t, i, 0] + mass[i] * gravity[0]
     fy = fb[t, i, 1] + mass[i] * gravity[1]
     fz = fb[t, i, 2] + mass[i] * gravity[2]
@@ -326,7 +369,7 @@ def reduce_and_kick(state, inv_mass, inv_inertia, frc, trq, bufs, bounds, gravit
     """Total force and torque of each particle (:func:`_total_load`) and, when ``half_dt``
     != 0, a half kick of the velocities."""
     pos, vel, omg, rad, mass, inertia, mat = state
-    stats = bufs[4]
+    stats = bufs.stats
     kick = half_dt != 0.0
     n_chunks = bounds.shape[0] - 1
     for t in prange(n_chunks):
@@ -395,7 +438,7 @@ def finish_and_drift(state, inv_mass, inv_inertia, frc, trq, xref, bufs, bounds,
     entered an outlet per chunk (as :func:`kick_drift`).
     """
     pos, vel, omg, rad, mass, inertia, mat = state
-    stats = bufs[4]
+    stats = bufs.stats
     half_dt = 0.5 * dt
     n_chunks = bounds.shape[0] - 1
     for t in prange(n_chunks):
@@ -456,8 +499,8 @@ def finish_and_drift(state, inv_mass, inv_inertia, frc, trq, xref, bufs, bounds,
 @njit(cache=True)
 def advance(
     rolling, cohesion, nsteps, resume, prm, state, inv_mass, inv_inertia, frc, trq, xref,
-    nbl, walls, wall_hist, bufs, wall_force, wall_torque, bounds, period, dt, gravity, g_mag,
-    range_extra, half_skin, overlap_stop, out_kind, out_data, run_stats,
+    nbl, walls, mesh_walls, wall_hist, bufs, bounds, period, dt, gravity, g_mag, range_extra,
+    half_skin, overlap_stop, out_kind, out_data, run_stats,
 ):  # fmt: skip
     """Advance up to ``nsteps`` velocity-Verlet steps inside one compiled loop.
 
@@ -478,6 +521,7 @@ def advance(
 
     Notes
     -----
+    The wall loads of the last step go to ``walls.force`` and ``walls.torque``.
     ``run_stats`` (5,) float receives: pair contacts, wall contacts, largest overlap ratio of the
     last step, the running maximum overlap ratio, and adds each step's energy dissipated in the
     contacts (J, summed over chunks in chunk order; see ``_law.contact_law_dissipation``).
@@ -487,19 +531,21 @@ def advance(
     n_chunks = bounds.shape[0] - 1
     chunk_disp2 = np.zeros(n_chunks)
     chunk_outlet = np.zeros(n_chunks, dtype=np.int64)
-    wfb, wtb, stats = bufs[2], bufs[3], bufs[4]
+    wfb, wtb, stats = bufs.wall_force, bufs.wall_torque, bufs.stats
+    wall_force, wall_torque = walls.force, walls.torque
+    meshes, triangles, hits, fields = mesh_walls
     half_skin2 = half_skin * half_skin
     if nsteps > 0 and not resume:
         kick_drift(state, inv_mass, inv_inertia, frc, trq, xref, bounds, dt, out_kind,
                    out_data, chunk_disp2, chunk_outlet)  # fmt: skip
-        advance_meshes(walls, 0, dt)
+        advance_meshes(walls, meshes, 0, dt)
         if chunk_disp2.max() > half_skin2:
             return 0, NEED_REBUILD
         if chunk_outlet.max() > 0:
             return 0, OUTLET_HIT
     for s in range(nsteps):
-        compute_forces(rolling, cohesion, prm, state, nbl, walls, wall_hist, bufs, bounds,
-                       period, dt, g_mag, range_extra)  # fmt: skip
+        compute_forces(rolling, cohesion, prm, state, nbl, walls, meshes, triangles, hits,
+                       fields, wall_hist, bufs, bounds, period, dt, g_mag, range_extra)  # fmt: skip
         npair = 0.0
         nwall = 0.0
         ovl = 0.0
@@ -541,7 +587,7 @@ def advance(
         if ovl > overlap_stop:
             return s + 1, OVERLAP_LIMIT
         if drift:
-            advance_meshes(walls, s + 1, dt)
+            advance_meshes(walls, meshes, s + 1, dt)
             if chunk_disp2.max() > half_skin2:
                 return s + 1, NEED_REBUILD
             if chunk_outlet.max() > 0:
@@ -551,17 +597,19 @@ def advance(
 
 @njit(cache=True)
 def forces_only(
-    rolling, cohesion, prm, state, frc, trq, nbl, walls, wall_hist, bufs, wall_force,
-    wall_torque, bounds, period, dt, gravity, g_mag, range_extra, run_stats,
+    rolling, cohesion, prm, state, frc, trq, nbl, walls, mesh_walls, wall_hist, bufs, bounds,
+    period, dt, gravity, g_mag, range_extra, run_stats,
 ):  # fmt: skip
     """Evaluate forces for the current state without moving anything (start of a run)."""
     rolling = literally(rolling)
     cohesion = literally(cohesion)
-    wfb, wtb, stats = bufs[2], bufs[3], bufs[4]
+    wfb, wtb, stats = bufs.wall_force, bufs.wall_torque, bufs.stats
+    wall_force, wall_torque = walls.force, walls.torque
+    meshes, triangles, hits, fields = mesh_walls
     n_chunks = bounds.shape[0] - 1
-    compute_forces(rolling, cohesion, prm, state, nbl, walls, wall_hist, bufs, bounds, period,
-                   dt, g_mag, range_extra)  # fmt: skip
-    reduce_and_kick(state, state[4], state[4], frc, trq, bufs, bounds, gravity, 0.0)
+    compute_forces(rolling, cohesion, prm, state, nbl, walls, meshes, triangles, hits, fields,
+                   wall_hist, bufs, bounds, period, dt, g_mag, range_extra)  # fmt: skip
+    reduce_and_kick(state, state.mass, state.mass, frc, trq, bufs, bounds, gravity, 0.0)
     npair = 0.0
     nwall = 0.0
     ovl = 0.0
@@ -584,641 +632,42 @@ def forces_only(
     run_stats[3] = max(run_stats[3], ovl)
 
 
-# One compiled entry point per law combination, chosen when the Simulation is built. The codes
-# are constants here, so each wrapper compiles (once, cached on disk) a kernel specialised for
-# its law, and calls from Python dispatch without re-typing literal arguments.
+def _law_kernels(rolling, cohesion):
+    """The compiled (advance, forces_only) entry points of one law combination.
 
+    The slot codes are constants of the closures, so each pair compiles kernels specialised for
+    its law (once, cached on disk: numba keys the cache entries of a closure by the values it
+    closes over), and calls from Python dispatch without re-typing literal arguments.
+    """
 
-@njit(cache=True)
-def _advance_c_none(
-    nsteps,
-    resume,
-    prm,
-    state,
-    inv_mass,
-    inv_inertia,
-    frc,
-    trq,
-    xref,
-    nbl,
-    walls,
-    wall_hist,
-    bufs,
-    wall_force,
-    wall_torque,
-    bounds,
-    period,
-    dt,
-    gravity,
-    g_mag,
-    range_extra,
-    half_skin,
-    overlap_stop,
-    out_kind,
-    out_data,
-    run_stats,
-):
-    return advance(
-        0,
-        0,
-        nsteps,
-        resume,
-        prm,
-        state,
-        inv_mass,
-        inv_inertia,
-        frc,
-        trq,
-        xref,
-        nbl,
-        walls,
-        wall_hist,
-        bufs,
-        wall_force,
-        wall_torque,
-        bounds,
-        period,
-        dt,
-        gravity,
-        g_mag,
-        range_extra,
-        half_skin,
-        overlap_stop,
-        out_kind,
-        out_data,
-        run_stats,
-    )
+    @njit(cache=True)
+    def advance_law(
+        nsteps, resume, prm, state, inv_mass, inv_inertia, frc, trq, xref, nbl, walls,
+        mesh_walls, wall_hist, bufs, bounds, period, dt, gravity, g_mag, range_extra, half_skin,
+        overlap_stop, out_kind, out_data, run_stats,
+    ):  # fmt: skip
+        return advance(
+            rolling, cohesion, nsteps, resume, prm, state, inv_mass, inv_inertia, frc, trq,
+            xref, nbl, walls, mesh_walls, wall_hist, bufs, bounds, period, dt, gravity, g_mag,
+            range_extra, half_skin, overlap_stop, out_kind, out_data, run_stats,
+        )  # fmt: skip
 
+    @njit(cache=True)
+    def forces_law(
+        prm, state, frc, trq, nbl, walls, mesh_walls, wall_hist, bufs, bounds, period, dt,
+        gravity, g_mag, range_extra, run_stats,
+    ):  # fmt: skip
+        return forces_only(
+            rolling, cohesion, prm, state, frc, trq, nbl, walls, mesh_walls, wall_hist, bufs,
+            bounds, period, dt, gravity, g_mag, range_extra, run_stats,
+        )  # fmt: skip
 
-@njit(cache=True)
-def _forces_c_none(
-    prm,
-    state,
-    frc,
-    trq,
-    nbl,
-    walls,
-    wall_hist,
-    bufs,
-    wall_force,
-    wall_torque,
-    bounds,
-    period,
-    dt,
-    gravity,
-    g_mag,
-    range_extra,
-    run_stats,
-):
-    return forces_only(
-        0,
-        0,
-        prm,
-        state,
-        frc,
-        trq,
-        nbl,
-        walls,
-        wall_hist,
-        bufs,
-        wall_force,
-        wall_torque,
-        bounds,
-        period,
-        dt,
-        gravity,
-        g_mag,
-        range_extra,
-        run_stats,
-    )
-
-
-@njit(cache=True)
-def _advance_c_jkr(
-    nsteps,
-    resume,
-    prm,
-    state,
-    inv_mass,
-    inv_inertia,
-    frc,
-    trq,
-    xref,
-    nbl,
-    walls,
-    wall_hist,
-    bufs,
-    wall_force,
-    wall_torque,
-    bounds,
-    period,
-    dt,
-    gravity,
-    g_mag,
-    range_extra,
-    half_skin,
-    overlap_stop,
-    out_kind,
-    out_data,
-    run_stats,
-):
-    return advance(
-        0,
-        1,
-        nsteps,
-        resume,
-        prm,
-        state,
-        inv_mass,
-        inv_inertia,
-        frc,
-        trq,
-        xref,
-        nbl,
-        walls,
-        wall_hist,
-        bufs,
-        wall_force,
-        wall_torque,
-        bounds,
-        period,
-        dt,
-        gravity,
-        g_mag,
-        range_extra,
-        half_skin,
-        overlap_stop,
-        out_kind,
-        out_data,
-        run_stats,
-    )
-
-
-@njit(cache=True)
-def _forces_c_jkr(
-    prm,
-    state,
-    frc,
-    trq,
-    nbl,
-    walls,
-    wall_hist,
-    bufs,
-    wall_force,
-    wall_torque,
-    bounds,
-    period,
-    dt,
-    gravity,
-    g_mag,
-    range_extra,
-    run_stats,
-):
-    return forces_only(
-        0,
-        1,
-        prm,
-        state,
-        frc,
-        trq,
-        nbl,
-        walls,
-        wall_hist,
-        bufs,
-        wall_force,
-        wall_torque,
-        bounds,
-        period,
-        dt,
-        gravity,
-        g_mag,
-        range_extra,
-        run_stats,
-    )
-
-
-@njit(cache=True)
-def _advance_c_adh(
-    nsteps,
-    resume,
-    prm,
-    state,
-    inv_mass,
-    inv_inertia,
-    frc,
-    trq,
-    xref,
-    nbl,
-    walls,
-    wall_hist,
-    bufs,
-    wall_force,
-    wall_torque,
-    bounds,
-    period,
-    dt,
-    gravity,
-    g_mag,
-    range_extra,
-    half_skin,
-    overlap_stop,
-    out_kind,
-    out_data,
-    run_stats,
-):
-    return advance(
-        0,
-        2,
-        nsteps,
-        resume,
-        prm,
-        state,
-        inv_mass,
-        inv_inertia,
-        frc,
-        trq,
-        xref,
-        nbl,
-        walls,
-        wall_hist,
-        bufs,
-        wall_force,
-        wall_torque,
-        bounds,
-        period,
-        dt,
-        gravity,
-        g_mag,
-        range_extra,
-        half_skin,
-        overlap_stop,
-        out_kind,
-        out_data,
-        run_stats,
-    )
-
-
-@njit(cache=True)
-def _forces_c_adh(
-    prm,
-    state,
-    frc,
-    trq,
-    nbl,
-    walls,
-    wall_hist,
-    bufs,
-    wall_force,
-    wall_torque,
-    bounds,
-    period,
-    dt,
-    gravity,
-    g_mag,
-    range_extra,
-    run_stats,
-):
-    return forces_only(
-        0,
-        2,
-        prm,
-        state,
-        frc,
-        trq,
-        nbl,
-        walls,
-        wall_hist,
-        bufs,
-        wall_force,
-        wall_torque,
-        bounds,
-        period,
-        dt,
-        gravity,
-        g_mag,
-        range_extra,
-        run_stats,
-    )
-
-
-@njit(cache=True)
-def _advance_e_none(
-    nsteps,
-    resume,
-    prm,
-    state,
-    inv_mass,
-    inv_inertia,
-    frc,
-    trq,
-    xref,
-    nbl,
-    walls,
-    wall_hist,
-    bufs,
-    wall_force,
-    wall_torque,
-    bounds,
-    period,
-    dt,
-    gravity,
-    g_mag,
-    range_extra,
-    half_skin,
-    overlap_stop,
-    out_kind,
-    out_data,
-    run_stats,
-):
-    return advance(
-        1,
-        0,
-        nsteps,
-        resume,
-        prm,
-        state,
-        inv_mass,
-        inv_inertia,
-        frc,
-        trq,
-        xref,
-        nbl,
-        walls,
-        wall_hist,
-        bufs,
-        wall_force,
-        wall_torque,
-        bounds,
-        period,
-        dt,
-        gravity,
-        g_mag,
-        range_extra,
-        half_skin,
-        overlap_stop,
-        out_kind,
-        out_data,
-        run_stats,
-    )
-
-
-@njit(cache=True)
-def _forces_e_none(
-    prm,
-    state,
-    frc,
-    trq,
-    nbl,
-    walls,
-    wall_hist,
-    bufs,
-    wall_force,
-    wall_torque,
-    bounds,
-    period,
-    dt,
-    gravity,
-    g_mag,
-    range_extra,
-    run_stats,
-):
-    return forces_only(
-        1,
-        0,
-        prm,
-        state,
-        frc,
-        trq,
-        nbl,
-        walls,
-        wall_hist,
-        bufs,
-        wall_force,
-        wall_torque,
-        bounds,
-        period,
-        dt,
-        gravity,
-        g_mag,
-        range_extra,
-        run_stats,
-    )
-
-
-@njit(cache=True)
-def _advance_e_jkr(
-    nsteps,
-    resume,
-    prm,
-    state,
-    inv_mass,
-    inv_inertia,
-    frc,
-    trq,
-    xref,
-    nbl,
-    walls,
-    wall_hist,
-    bufs,
-    wall_force,
-    wall_torque,
-    bounds,
-    period,
-    dt,
-    gravity,
-    g_mag,
-    range_extra,
-    half_skin,
-    overlap_stop,
-    out_kind,
-    out_data,
-    run_stats,
-):
-    return advance(
-        1,
-        1,
-        nsteps,
-        resume,
-        prm,
-        state,
-        inv_mass,
-        inv_inertia,
-        frc,
-        trq,
-        xref,
-        nbl,
-        walls,
-        wall_hist,
-        bufs,
-        wall_force,
-        wall_torque,
-        bounds,
-        period,
-        dt,
-        gravity,
-        g_mag,
-        range_extra,
-        half_skin,
-        overlap_stop,
-        out_kind,
-        out_data,
-        run_stats,
-    )
-
-
-@njit(cache=True)
-def _forces_e_jkr(
-    prm,
-    state,
-    frc,
-    trq,
-    nbl,
-    walls,
-    wall_hist,
-    bufs,
-    wall_force,
-    wall_torque,
-    bounds,
-    period,
-    dt,
-    gravity,
-    g_mag,
-    range_extra,
-    run_stats,
-):
-    return forces_only(
-        1,
-        1,
-        prm,
-        state,
-        frc,
-        trq,
-        nbl,
-        walls,
-        wall_hist,
-        bufs,
-        wall_force,
-        wall_torque,
-        bounds,
-        period,
-        dt,
-        gravity,
-        g_mag,
-        range_extra,
-        run_stats,
-    )
-
-
-@njit(cache=True)
-def _advance_e_adh(
-    nsteps,
-    resume,
-    prm,
-    state,
-    inv_mass,
-    inv_inertia,
-    frc,
-    trq,
-    xref,
-    nbl,
-    walls,
-    wall_hist,
-    bufs,
-    wall_force,
-    wall_torque,
-    bounds,
-    period,
-    dt,
-    gravity,
-    g_mag,
-    range_extra,
-    half_skin,
-    overlap_stop,
-    out_kind,
-    out_data,
-    run_stats,
-):
-    return advance(
-        1,
-        2,
-        nsteps,
-        resume,
-        prm,
-        state,
-        inv_mass,
-        inv_inertia,
-        frc,
-        trq,
-        xref,
-        nbl,
-        walls,
-        wall_hist,
-        bufs,
-        wall_force,
-        wall_torque,
-        bounds,
-        period,
-        dt,
-        gravity,
-        g_mag,
-        range_extra,
-        half_skin,
-        overlap_stop,
-        out_kind,
-        out_data,
-        run_stats,
-    )
-
-
-@njit(cache=True)
-def _forces_e_adh(
-    prm,
-    state,
-    frc,
-    trq,
-    nbl,
-    walls,
-    wall_hist,
-    bufs,
-    wall_force,
-    wall_torque,
-    bounds,
-    period,
-    dt,
-    gravity,
-    g_mag,
-    range_extra,
-    run_stats,
-):
-    return forces_only(
-        1,
-        2,
-        prm,
-        state,
-        frc,
-        trq,
-        nbl,
-        walls,
-        wall_hist,
-        bufs,
-        wall_force,
-        wall_torque,
-        bounds,
-        period,
-        dt,
-        gravity,
-        g_mag,
-        range_extra,
-        run_stats,
-    )
+    return advance_law, forces_law
 
 
 #: (rolling code, cohesion code) -> (advance entry point, forces entry point)
 KERNELS = {
-    (0, 0): (_advance_c_none, _forces_c_none),
-    (0, 1): (_advance_c_jkr, _forces_c_jkr),
-    (0, 2): (_advance_c_adh, _forces_c_adh),
-    (1, 0): (_advance_e_none, _forces_e_none),
-    (1, 1): (_advance_e_jkr, _forces_e_jkr),
-    (1, 2): (_advance_e_adh, _forces_e_adh),
+    (rolling, cohesion): _law_kernels(rolling, cohesion)
+    for rolling in (ROLL_CONSTANT, ROLL_EPSD)
+    for cohesion in (COH_NONE, COH_JKR, COH_ADHESION)
 }

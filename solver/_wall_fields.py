@@ -1,10 +1,11 @@
 """Per-triangle wall fields over an averaging window: work, shear intensity, wear, mean force.
 
-The engine's force kernel calls `accumulate_wall_contact` once per particle-triangle contact
-and step, into per-thread buffers (no write races under prange: each thread owns a row);
-`reduce_wall_field_buffers` sums the rows. At the end of a window `wall_fields_frame` turns the
-totals into the table the studies report, and `nodal_forces` spreads each triangle's mean
-force over its vertices for structural analysis (Rocky's boundary collision statistics).
+The engine's mesh-contact kernel (`solver._mesh_kernels.mesh_walls_chunk`) calls
+`accumulate_wall_contact` once per particle-triangle contact and step, into per-thread buffers
+(no write races under prange: each thread owns a row); `reduce_wall_field_buffers` sums the
+rows. At the end of a window `wall_fields_frame` turns the totals into the table the studies
+report, and `nodal_forces` spreads each triangle's mean force over its vertices for structural
+analysis (Rocky's boundary collision statistics).
 
 Definitions (seed 004, section 2.1):
 - shear_work  W_s = sum over contacts and steps of |F_t . v_rel| dt, J (the work of the
@@ -92,9 +93,13 @@ def new_wall_field_buffers(n_triangles: int, n_threads: int = 1) -> WallFieldBuf
 
 
 @njit(cache=True)
-def accumulate_wall_contact(buffers, thread, triangle, force_normal, force_tangential,
-                            relative_velocity, dt, is_new, moment):  # fmt: skip
+def accumulate_wall_contact(buffers, thread, triangle, normal, force, relative_velocity, moment,
+                            rotation, dt, is_new):  # fmt: skip
     """Add one contact's step to the fields of `triangle` in row `thread`.
+
+    Vectors are (3,) arrays or 3-tuples in the world frame; the impulse and the moment are
+    stored in the wall's body frame (``rotation`` maps body to world vectors; the identity for
+    a static wall), so that they stay attached to the triangle they act on.
 
     Parameters
     ----------
@@ -103,33 +108,39 @@ def accumulate_wall_contact(buffers, thread, triangle, force_normal, force_tange
         Row of the caller's thread.
     triangle : int
         Triangle holding the contact point.
-    force_normal, force_tangential : (3,) float
-        Normal and tangential parts of the contact force on the wall, N.
+    normal : (3,) float
+        Unit contact normal (either sense).
+    force : (3,) float
+        Contact force on the wall, N; its part along ``normal`` does the normal work, the rest
+        the shear work.
     relative_velocity : (3,) float
         Velocity of the particle's surface at the contact point relative to the wall, m/s.
+    moment : (3,) float
+        Moment of the contact on the wall about the wall's origin (force moment and rolling
+        moment), N m.
+    rotation : (3, 3) float
+        Body -> world rotation of the wall.
     dt : float
         Time step, s.
     is_new : bool
         True on the first step of this contact (counts one contact in the window).
-    moment : (3,) float
-        Moment of the contact on the wall about the wall's origin (force moment and rolling
-        moment), N m.
     """
-    pn = (
-        force_normal[0] * relative_velocity[0]
-        + force_normal[1] * relative_velocity[1]
-        + force_normal[2] * relative_velocity[2]
-    )
-    pt = (
-        force_tangential[0] * relative_velocity[0]
-        + force_tangential[1] * relative_velocity[1]
-        + force_tangential[2] * relative_velocity[2]
-    )
+    nx, ny, nz = normal[0], normal[1], normal[2]
+    fx, fy, fz = force[0], force[1], force[2]
+    vx, vy, vz = relative_velocity[0], relative_velocity[1], relative_velocity[2]
+    # work terms |F . v_rel| dt split into normal and tangential parts
+    fn = fx * nx + fy * ny + fz * nz
+    ftx, fty, ftz = fx - fn * nx, fy - fn * ny, fz - fn * nz
+    pn = fn * (vx * nx + vy * ny + vz * nz)
+    pt = ftx * vx + fty * vy + ftz * vz
     buffers.normal_work[thread, triangle] += abs(pn) * dt
     buffers.shear_work[thread, triangle] += abs(pt) * dt
+    r = rotation
     for d in range(3):
-        buffers.impulse[thread, triangle, d] += (force_normal[d] + force_tangential[d]) * dt
-        buffers.moment[thread, triangle, d] += moment[d] * dt
+        fb = r[0, d] * fx + r[1, d] * fy + r[2, d] * fz
+        mb = r[0, d] * moment[0] + r[1, d] * moment[1] + r[2, d] * moment[2]
+        buffers.impulse[thread, triangle, d] += fb * dt
+        buffers.moment[thread, triangle, d] += mb * dt
     buffers.contact_time[thread, triangle] += dt
     if is_new:
         buffers.contacts[thread, triangle] += 1

@@ -7,22 +7,81 @@ feature, e.g. a mesh triangle), calls the same :func:`solver._law.contact_law` a
 pairs, and accumulates the particle's force/torque and the wall's force and torque about the
 wall origin into the caller's thread-private buffers.
 
-Wall arrays (``walls`` tuple; nw walls):
-kind (nw,) int64, point (nw, 3) m, normal (nw, 3), origin (nw, 3) m (torque reference),
-material (nw,) int64, velocity (nw, 3) m/s, angular_velocity (nw, 3) rad/s (about origin),
-then the mesh set (``solver._mesh_walls.MeshSet``: every mesh wall's triangles and bins).
-Wall history: key (n * S,) int64 (-1 free), hist (n * S, HIST_WIDTH); particle i owns rows
-i * S .. i * S + S - 1.
+Every wall of a simulation, of any kind, is one row of :class:`Walls`; the triangles and
+bins of the mesh walls come separately (``solver._mesh_kernels.MeshWalls``). Wall history
+(:class:`WallHistory`): particle i owns rows i * S .. i * S + S - 1 (S slots per particle).
 """
 
 from __future__ import annotations
 
+from collections import namedtuple
+
+import numpy as np
 from numba import njit
 
 from ._law import HIST_WIDTH, contact_law_dissipation, interaction_range
 
 PLANE = 0
-MESH = 1  # triangle meshes: solver._mesh_walls
+MESH = 1  # triangle meshes: solver._mesh_kernels
+
+Walls = namedtuple(
+    "Walls",
+    [
+        "kind",  # (nw,) int64: PLANE or MESH
+        "point",  # (nw, 3) float: a point on a plane (a mesh's origin), m
+        "normal",  # (nw, 3) float: unit normal of a plane (zero for a mesh)
+        "origin",  # (nw, 3) float: torque reference, m
+        "material",  # (nw,) int64: material index
+        "velocity",  # (nw, 3) float: translational velocity, m/s
+        "angular_velocity",  # (nw, 3) float: about the origin, rad/s
+        "force",  # (nw, 3) float: force of the particles on the wall at the last step, N
+        "torque",  # (nw, 3) float: their torque about the origin, N m
+    ],
+)
+
+WallHistory = namedtuple(
+    "WallHistory",
+    [
+        "key",  # (n * S,) int64: wall * KEY_STRIDE + feature, -1 when the slot is free
+        "hist",  # (n * S, HIST_WIDTH) float: the contact law's history of the slot
+    ],
+)
+
+
+def no_walls() -> Walls:
+    """An empty :class:`Walls` table."""
+    z3 = np.zeros((0, 3))
+    i0 = np.zeros(0, dtype=np.int64)
+    return Walls(i0, z3, z3.copy(), z3.copy(), i0.copy(), z3.copy(), z3.copy(), z3.copy(),
+                 z3.copy())  # fmt: skip
+
+
+def append_wall(walls: Walls, kind: int, point, normal, origin, material: int) -> Walls:
+    """``walls`` with one more row (at rest, no load); a new table, the old one is unchanged.
+
+    Parameters
+    ----------
+    kind : int
+        PLANE or MESH.
+    point, normal, origin : (3,) float
+        m, unit (zero for a mesh), m.
+    material : int
+        Material index.
+    """
+    row = {
+        "kind": np.array([kind], dtype=np.int64),
+        "point": np.asarray(point, dtype=float).reshape(1, 3),
+        "normal": np.asarray(normal, dtype=float).reshape(1, 3),
+        "origin": np.asarray(origin, dtype=float).reshape(1, 3),
+        "material": np.array([material], dtype=np.int64),
+    }
+    return Walls(
+        **{
+            name: np.concatenate([getattr(walls, name), row.get(name, np.zeros((1, 3)))])
+            for name in Walls._fields
+        }
+    )
+
 
 #: Feature bits of a wall-contact key: key = wall * KEY_STRIDE + feature.
 KEY_STRIDE = 1 << 32
@@ -65,9 +124,9 @@ def wall_contact_detail(
     """
     nx, ny, nz, delta, cx, cy, cz = geo
     wvx, wvy, wvz, wwx, wwy, wwz = wmotion
-    pos, vel, omg, rad, mass, inertia, mat = state
-    wkey, whist = wall_hist
-    fb, tb, wfb, wtb = bufs
+    vel, omg, rad, mass, inertia = state.vel, state.omg, state.rad, state.mass, state.inertia
+    wkey, whist = wall_hist.key, wall_hist.hist
+    fb, tb, wfb, wtb = bufs.force, bufs.torque, bufs.wall_force, bufs.wall_torque
     ri = rad[i]
     if delta <= -interaction_range(cohesion, p, ri):
         row, free = find_slot(wkey, i, n_slots, key)
@@ -131,7 +190,8 @@ def wall_contact(
 
     ``geo`` = (nx, ny, nz, delta, cx, cy, cz): unit normal towards the particle, overlap (m),
     contact point (m); ``wmotion`` = wall velocity at the contact point (3, m/s) and wall
-    angular velocity (3, rad/s); ``state`` the particle arrays; ``bufs`` = (fb, tb, wfb, wtb).
+    angular velocity (3, rad/s); ``state`` the ``ParticleState``; ``bufs`` the
+    ``ForceBuffers`` (particle loads into rows of chunk t, wall loads into row t).
 
     Returns
     -------
@@ -165,9 +225,9 @@ def plane_geometry(px, py, pz, nx, ny, nz, x, y, z, r):
 @njit(cache=True, inline="always")
 def wall_velocity_at(walls, w, cx, cy, cz):
     """Velocity (m/s) of wall w at point c: v + omega x (c - origin)."""
-    origin = walls[3]
-    wvel = walls[5]
-    womg = walls[6]
+    origin = walls.origin
+    wvel = walls.velocity
+    womg = walls.angular_velocity
     rx = cx - origin[w, 0]
     ry = cy - origin[w, 1]
     rz = cz - origin[w, 2]
@@ -192,8 +252,10 @@ def walls_chunk(
     The loop over particles lives here (not in the caller) so that the arrays cross one call
     boundary per chunk, not one per particle.
     """
-    kind, point, normal, origin, wmat = walls[0], walls[1], walls[2], walls[3], walls[4]
-    pos, vel, omg, rad, mass, inertia, mat = state
+    kind, point, normal, origin, wmat = (
+        walls.kind, walls.point, walls.normal, walls.origin, walls.material,
+    )  # fmt: skip
+    pos, rad, mat = state.pos, state.rad, state.mat
     ncont = 0
     max_ovl = 0.0
     status = 0
@@ -223,6 +285,6 @@ def walls_chunk(
                 dis += de
                 if st > 0 and delta > max_ovl * rad[i]:
                     max_ovl = delta / rad[i]
-            # kind == MESH walls are handled per chunk by solver._mesh_walls.mesh_walls_chunk
+            # kind == MESH walls are handled per chunk by solver._mesh_kernels.mesh_walls_chunk
             # (contacts per (wall, feature) key through the same wall_contact as planes).
     return ncont, status, max_ovl, dis

@@ -113,7 +113,7 @@ def test_forces_match_numpy_pair_loop(rolling, threads):
     finally:
         numba.set_num_threads(old)
     if threads == 2:  # pairs across the chunk boundary go through the spill rows
-        assert sim._bufs[5].shape[0] > 10
+        assert sim._bufs.spill.shape[0] > 10
     assert sim.pair_contact_count > 20
     period = np.array([0.008, 0.008, 0.0])
     f_ref, t_ref = reference_forces(

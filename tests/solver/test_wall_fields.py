@@ -12,6 +12,9 @@ from solver import _triangles as T
 from solver import _wall_fields as W
 from solver import materials
 
+EYE = np.eye(3)  # a static wall: body and world frames agree
+UP = np.array([0.0, 0.0, 1.0])
+
 
 def plate(n=8, size=0.2):
     x = np.linspace(0.0, size, n + 1)
@@ -57,7 +60,9 @@ def test_block_dragged_over_a_plate_has_shear_intensity_mu_n_v_over_a():
             fn = -load[i] * got.normal[0]  # particle presses on the wall
             ft = mu * load[i] * vel / speed  # friction drags the wall along
             moment = np.cross(got.point[0], fn + ft)  # about the wall's origin (0, 0, 0)
-            W.accumulate_wall_contact(buffers, 0, got.triangle[0], fn, ft, vel, dt, k == 0, moment)
+            W.accumulate_wall_contact(
+                buffers, 0, got.triangle[0], got.normal[0], fn + ft, vel, moment, EYE, dt, k == 0
+            )
             t_ref = containing_triangle(v, f, got.point[0])
             ref_shear[t_ref] += mu * load[i] * speed * dt
             ref_impulse[t_ref] += (fn + ft) * dt
@@ -113,7 +118,7 @@ def test_normal_work_is_the_work_of_the_normal_force():
     for k in range(200):
         force = np.array([0.0, 0.0, -50.0 * (k if k < 100 else 200 - k)])
         vel = np.array([0.0, 0.0, -0.2 if k < 100 else 0.2])
-        W.accumulate_wall_contact(buffers, 0, 0, force, np.zeros(3), vel, dt, k == 0, np.zeros(3))
+        W.accumulate_wall_contact(buffers, 0, 0, UP, force, vel, np.zeros(3), EYE, dt, k == 0)
         expected += abs(force[2] * vel[2]) * dt
     frame = W.wall_fields_frame([1.0], buffers, 0.02)
     assert abs(frame.normal_work[0] - expected) < 1e-12 * expected
@@ -121,24 +126,29 @@ def test_normal_work_is_the_work_of_the_normal_force():
 
 
 @njit(parallel=True)
-def _parallel_accumulate(buffers, tri, fn, ft, vel, dt, mo):
+def _parallel_accumulate(buffers, tri, nrm, force, vel, dt, mo, rot):
     for i in prange(len(tri)):
         W.accumulate_wall_contact(
-            buffers, numba.get_thread_id(), tri[i], fn[i], ft[i], vel[i], dt, i % 3 == 0, mo[i]
-        )
+            buffers, numba.get_thread_id(), tri[i], nrm[i], force[i], vel[i], mo[i], rot, dt,
+            i % 3 == 0,
+        )  # fmt: skip
 
 
 def test_per_thread_buffers_accumulate_without_races_and_reduce_exactly():
     rng = np.random.default_rng(7)
     n, nt = 20000, 50
     tri = rng.integers(0, nt, n)
-    fn, ft, vel, mo = rng.normal(size=(4, n, 3))
+    nrm, force, vel, mo = rng.normal(size=(4, n, 3))
+    nrm /= np.linalg.norm(nrm, axis=1)[:, None]
+    ft = force - np.einsum("ij,ij->i", force, nrm)[:, None] * nrm
     serial = W.new_wall_field_buffers(nt)
     for i in range(n):
-        W.accumulate_wall_contact(serial, 0, tri[i], fn[i], ft[i], vel[i], 1e-5, i % 3 == 0, mo[i])
+        W.accumulate_wall_contact(
+            serial, 0, tri[i], nrm[i], force[i], vel[i], mo[i], EYE, 1e-5, i % 3 == 0
+        )
     threads = numba.config.NUMBA_NUM_THREADS
     parallel = W.new_wall_field_buffers(nt, threads)
-    _parallel_accumulate(parallel, tri, fn, ft, vel, 1e-5, mo)
+    _parallel_accumulate(parallel, tri, nrm, force, vel, 1e-5, mo, EYE)
     a = W.wall_fields_frame(np.ones(nt), serial, 1.0)
     b = W.wall_fields_frame(np.ones(nt), parallel, 1.0)
     pd.testing.assert_frame_equal(a, b, rtol=1e-12, atol=1e-15)
@@ -154,6 +164,29 @@ def test_per_thread_buffers_accumulate_without_races_and_reduce_exactly():
     assert a.contacts.sum() == len(range(0, n, 3))
     W.reset_wall_field_buffers(parallel)
     assert all(np.all(arr == 0) for arr in parallel)
+
+
+def test_a_rotating_wall_keeps_impulse_and_moment_in_its_body_frame():
+    """A wall turned by R: the world-frame force F and moment M are stored as R^T F, R^T M;
+    the work terms do not depend on the frame."""
+    angle = 0.7
+    c, s = np.cos(angle), np.sin(angle)
+    rot = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])  # about z, body -> world
+    normal = np.array([0.0, 0.0, 1.0])
+    force = np.array([2.0, -1.0, -5.0])
+    vel = np.array([0.3, 0.4, -0.1])
+    moment = np.array([0.01, 0.02, -0.03])
+    turned = W.new_wall_field_buffers(1)
+    still = W.new_wall_field_buffers(1)
+    W.accumulate_wall_contact(turned, 0, 0, normal, force, vel, moment, rot, 1e-3, True)
+    W.accumulate_wall_contact(still, 0, 0, normal, force, vel, moment, EYE, 1e-3, True)
+    np.testing.assert_allclose(turned.impulse[0, 0], rot.T @ force * 1e-3, rtol=1e-14)
+    np.testing.assert_allclose(turned.moment[0, 0], rot.T @ moment * 1e-3, rtol=1e-14)
+    np.testing.assert_allclose(still.impulse[0, 0], force * 1e-3, rtol=1e-14)
+    assert turned.normal_work[0, 0] == pytest.approx(abs(force[2] * vel[2]) * 1e-3, rel=1e-14)
+    assert turned.shear_work[0, 0] == pytest.approx(abs(force[:2] @ vel[:2]) * 1e-3, rel=1e-14)
+    assert turned.normal_work[0, 0] == still.normal_work[0, 0]
+    assert turned.contacts[0, 0] == 1 and turned.contact_time[0, 0] == 1e-3
 
 
 def test_nodal_forces_split_each_triangle_force_in_thirds(tmp_path):

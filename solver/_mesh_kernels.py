@@ -1,0 +1,331 @@
+"""Compiled kernels of the triangle-mesh walls: contacts, the meshes' rotation, overlaps.
+
+Every mesh wall of a simulation is concatenated into one :class:`MeshWalls`: per-mesh frames,
+bins and scratch rows (:class:`MeshSet`, global triangle ids, each mesh in its body frame), the
+triangles of all meshes (``solver._triangles.MeshArrays``), a raw-contact buffer
+(``solver._triangles.ContactBuffer``) and the per-thread triangle fields
+(``solver._wall_fields.WallFieldBuffers``), so the compiled kernels have one signature whatever
+the number of meshes. Parallel regions take its four flat parts as separate arguments (numba's
+parfors take flat tuples only).
+
+Per step and chunk of particles, :func:`mesh_walls_chunk` moves the chunk's centres into each
+mesh's body frame (rotation about the mesh origin by its current angle; the bins are never
+rebuilt under rigid rotation), selects the contacts with `solver._triangles.contacts_kernel`
+(one contact per touched feature), rotates normals back to the world frame and feeds each
+contact to the same `solver._walls.wall_contact_detail` as planes (same law, history slot keyed
+by (wall, triangle, feature)), with the wall velocity omega x r at the contact point. A contact
+whose key changes (a sliding contact crossing a convex or shallow concave edge) takes over the
+history of the vanished contact on a touching triangle. Per-triangle work, impulse and moment
+(body frame) and contact counts go through `solver._wall_fields.accumulate_wall_contact` into
+the thread-private rows of the field buffers (chunk t writes row t only), reduced when the
+fields are read.
+"""
+
+from __future__ import annotations
+
+from collections import namedtuple
+
+import numpy as np
+from numba import njit
+
+from ._law import HIST_WIDTH
+from ._mesh_bins import MeshGrid, axis_rotation
+from ._triangles import _touch, contacts_kernel
+from ._wall_fields import accumulate_wall_contact
+from ._walls import KEY_STRIDE, wall_contact_detail
+
+#: key = wall * KEY_STRIDE + triangle * FEATURE_STRIDE + feature (features 0..6)
+FEATURE_STRIDE = 8
+
+MeshSet = namedtuple(
+    "MeshSet",
+    [
+        "wall",  # (nm,) int64: wall index of mesh m
+        "tri_lo",  # (nm + 1,) int64: global triangle ids of mesh m are tri_lo[m] .. tri_lo[m+1]-1
+        "origin",  # (nm, 3) float: rotation centre, m
+        "axis",  # (nm, 3) float: unit rotation axis
+        "angle",  # (nm,) float: current rotation angle, rad
+        "rot",  # (nm, 3, 3) float: body -> world rotation
+        "moving",  # (nm,) int64: 1 if the mesh rotates
+        "omega",  # (nm,) float: current angular speed about the axis, rad/s
+        "omega_table",  # (rows, nm) float: speeds at t0 + k dt of this call (rows 0: constant)
+        "grid_lo",  # (nm, 3) float, m
+        "grid_h",  # (nm,) float: cell size, m
+        "grid_dims",  # (nm, 3) int64
+        "cell_off",  # (nm + 1,) int64: mesh m's cell_ptr is cell_ptr[cell_off[m]:cell_off[m+1]]
+        "cell_ptr",  # (sum(ncell + 1),) int64: absolute offsets into cell_tri
+        "cell_tri",  # (k,) int64: global triangle ids
+        "reach",  # (nm,) float, m
+        "paxis",  # (nm,) int64: periodic axis or -1
+        "plo",  # (nm,) float, m
+        "phi",  # (nm,) float, m
+        "n_chunks",  # (1,) int64: thread chunks the scratch rows are split into
+        "body_pos",  # (T * MESH_BLOCK, 3) float scratch: centres in a mesh's body frame, m
+        "block_rad",  # (T * MESH_BLOCK,) float scratch: their radii, m
+        "block_idx",  # (T * MESH_BLOCK,) int64 scratch: their particle indices
+        "counts",  # (T * MESH_BLOCK,) int64 scratch
+        "capacity",  # (1,) int64: raw-contact slots per particle
+        "contact_range",  # (1,) float: largest cohesive interaction range (gap), m
+    ],
+)
+
+MeshWalls = namedtuple(
+    "MeshWalls",
+    [
+        "meshes",  # MeshSet: frames, bins and scratch rows of every mesh
+        "triangles",  # MeshArrays of all meshes, global ids
+        "hits",  # ContactBuffer (T * MESH_BLOCK * capacity) scratch
+        "fields",  # WallFieldBuffers (T, nt): per-thread per-triangle accumulators
+    ],
+)
+
+
+@njit(cache=True)
+def _stale_or_current(wkey, base, n_slots, w, out, s0, count):
+    """Mark slots of wall w whose key is not among the current contacts (returns a bit mask)."""
+    mask = 0
+    lo = w * KEY_STRIDE
+    hi = lo + KEY_STRIDE
+    for s in range(n_slots):
+        k = wkey[base + s]
+        if k < lo or k >= hi:
+            continue
+        found = False
+        for j in range(s0, s0 + count):
+            if lo + out.key_triangle[j] * FEATURE_STRIDE + out.key_feature[j] == k:
+                found = True
+                break
+        if not found:
+            mask |= 1 << s
+    return mask
+
+
+@njit(cache=True)
+def _mesh_grid(ms, m):
+    c0 = ms.cell_off[m]
+    c1 = ms.cell_off[m + 1]
+    return MeshGrid(
+        ms.grid_lo[m], ms.grid_h[m], ms.grid_dims[m], ms.cell_ptr[c0:c1], ms.cell_tri,
+        ms.reach[m], ms.paxis[m], ms.plo[m], ms.phi[m],
+    )  # fmt: skip
+
+
+@njit(cache=True)
+def _block_to_body(ms, m, pos, rad, b0, b1, s_lo, wkey, whist, n_slots, base_key):
+    """Centres b0 .. b1 - 1 in mesh m's body frame that fall inside its grid box, compacted
+    into scratch rows s_lo onwards (``block_idx`` maps a row to its particle). Returns the
+    number of rows. A particle outside the grid box touches no triangle of the mesh: its
+    history slots of this wall (keys base_key ..) are freed."""
+    ox, oy, oz = ms.origin[m, 0], ms.origin[m, 1], ms.origin[m, 2]
+    rot = ms.rot[m]
+    body = ms.body_pos
+    moving = ms.moving[m] != 0
+    h = ms.grid_h[m]
+    lx, ly, lz = ms.grid_lo[m, 0], ms.grid_lo[m, 1], ms.grid_lo[m, 2]
+    hx = lx + h * ms.grid_dims[m, 0]
+    hy = ly + h * ms.grid_dims[m, 1]
+    hz = lz + h * ms.grid_dims[m, 2]
+    axis = ms.paxis[m]
+    r = s_lo
+    for i in range(b0, b1):
+        if moving:
+            dx, dy, dz = pos[i, 0] - ox, pos[i, 1] - oy, pos[i, 2] - oz
+            x = ox + rot[0, 0] * dx + rot[1, 0] * dy + rot[2, 0] * dz
+            y = oy + rot[0, 1] * dx + rot[1, 1] * dy + rot[2, 1] * dz
+            z = oz + rot[0, 2] * dx + rot[1, 2] * dy + rot[2, 2] * dz
+        else:
+            x, y, z = pos[i, 0], pos[i, 1], pos[i, 2]
+        # the grid box test; along a periodic axis the images are looked up by the kernel
+        out = (axis != 0 and (x < lx or x >= hx)) or (axis != 1 and (y < ly or y >= hy))
+        if out or (axis != 2 and (z < lz or z >= hz)):
+            base = i * n_slots
+            for s in range(n_slots):
+                k = wkey[base + s]
+                if k >= base_key and k < base_key + KEY_STRIDE:
+                    wkey[base + s] = -1
+                    for c in range(HIST_WIDTH):
+                        whist[base + s, c] = 0.0
+            continue
+        body[r, 0] = x
+        body[r, 1] = y
+        body[r, 2] = z
+        ms.block_rad[r] = rad[i] + ms.contact_range[0]  # cohesion acts across a small gap
+        ms.block_idx[r] = i
+        r += 1
+    return r - s_lo
+
+
+@njit(cache=True)
+def mesh_walls_chunk(rolling, cohesion, prm, walls, ms, mesh, out, fields, state, wall_hist,
+                     n_slots, bufs, t, lo, hi, dt, g_mag):  # fmt: skip
+    """All mesh-wall contacts of particles lo .. hi - 1 into the buffers of chunk t.
+
+    ``ms``, ``mesh``, ``out``, ``fields`` are the four parts of :class:`MeshWalls`; ``walls``
+    the ``solver._walls.Walls`` table, ``state`` the ``ParticleState``, ``wall_hist`` the
+    ``WallHistory`` and ``bufs`` the ``ForceBuffers`` of the engine.
+
+    Particles go through in blocks of ``config.MESH_BLOCK`` (scratch rows t * MESH_BLOCK
+    onwards belong to chunk t). Returns (contacts, status, largest overlap ratio, energy
+    dissipated in the contacts this step in J); status -1 when wall history slots overflow, -2
+    when the raw-contact capacity per particle overflows.
+    """
+    wmat = walls.material
+    origin_w = walls.origin
+    wvel = walls.velocity
+    womg = walls.angular_velocity
+    pos = state.pos
+    rad = state.rad
+    mat = state.mat
+    wkey, whist = wall_hist.key, wall_hist.hist
+    nm = ms.wall.shape[0]
+    counts = ms.counts
+    cap = ms.capacity[0]
+    block = ms.body_pos.shape[0] // max(ms.n_chunks[0], 1)
+    wtb = bufs.wall_torque
+    ncont = 0
+    status = 0
+    max_ovl = 0.0
+    dis = 0.0
+    s_lo = t * block
+    for m in range(nm):
+        w = ms.wall[m]
+        grid = _mesh_grid(ms, m)
+        rot = ms.rot[m]
+        moving = ms.moving[m] != 0
+        base_key = w * KEY_STRIDE
+        wx, wy, wz = womg[w, 0], womg[w, 1], womg[w, 2]
+        for b0 in range(lo, hi, block):
+            b1 = min(hi, b0 + block)
+            rows = _block_to_body(ms, m, pos, rad, b0, b1, s_lo, wkey, whist, n_slots, base_key)
+            contacts_kernel(ms.body_pos, ms.block_rad, s_lo, s_lo + rows, grid, mesh, out,
+                            cap, counts)  # fmt: skip
+            for r in range(s_lo, s_lo + rows):
+                i = ms.block_idx[r]
+                count = counts[r]
+                if count < 0:
+                    status = -2
+                    continue
+                base = i * n_slots
+                j0 = r * cap
+                stale = _stale_or_current(wkey, base, n_slots, w, out, j0, count)
+                if count == 0 and stale == 0:
+                    continue
+                ri = rad[i]
+                p = prm[mat[i], wmat[w]]
+                for j in range(j0, j0 + count):
+                    key = base_key + out.key_triangle[j] * FEATURE_STRIDE + out.key_feature[j]
+                    tri = out.triangle[j]
+                    if stale != 0:
+                        # a new key takes over the history of a vanished contact on a
+                        # touching triangle (a sliding contact crossing an edge)
+                        known = False
+                        for s in range(n_slots):
+                            if wkey[base + s] == key:
+                                known = True
+                                break
+                        if not known:
+                            for s in range(n_slots):
+                                if stale & (1 << s):
+                                    old_tri = (wkey[base + s] - base_key) // FEATURE_STRIDE
+                                    if _touch(mesh.patch, mesh.vertex_canon, mesh.faces,
+                                              old_tri, tri):  # fmt: skip
+                                        wkey[base + s] = key
+                                        stale &= ~(1 << s)
+                                        break
+                    ux, uy, uz = out.normal[j, 0], out.normal[j, 1], out.normal[j, 2]
+                    if moving:
+                        nx = rot[0, 0] * ux + rot[0, 1] * uy + rot[0, 2] * uz
+                        ny = rot[1, 0] * ux + rot[1, 1] * uy + rot[1, 2] * uz
+                        nz = rot[2, 0] * ux + rot[2, 1] * uy + rot[2, 2] * uz
+                    else:
+                        nx, ny, nz = ux, uy, uz
+                    delta = out.overlap[j] - ms.contact_range[0]
+                    s_c = ri - 0.5 * delta  # centre to the middle of the overlap
+                    cx = pos[i, 0] - s_c * nx
+                    cy = pos[i, 1] - s_c * ny
+                    cz = pos[i, 2] - s_c * nz
+                    rx = cx - origin_w[w, 0]
+                    ry = cy - origin_w[w, 1]
+                    rz = cz - origin_w[w, 2]
+                    wmotion = (
+                        wvel[w, 0] + wy * rz - wz * ry,
+                        wvel[w, 1] + wz * rx - wx * rz,
+                        wvel[w, 2] + wx * ry - wy * rx,
+                        wx,
+                        wy,
+                        wz,
+                    )
+                    # the wall's torque before the contact: its increment is this contact's
+                    # moment on the wall (force moment and rolling moment, about the origin)
+                    m0x, m0y, m0z = wtb[t, w, 0], wtb[t, w, 1], wtb[t, w, 2]
+                    st, fx, fy, fz, vx, vy, vz, new, de = wall_contact_detail(
+                        rolling, cohesion, p, w, key, i, (nx, ny, nz, delta, cx, cy, cz),
+                        wmotion, state, wall_hist, n_slots, origin_w, bufs, t, dt, g_mag,
+                    )  # fmt: skip
+                    if st < 0:
+                        status = -1
+                        continue
+                    if st == 0:
+                        continue
+                    ncont += 1
+                    dis += de
+                    if delta > max_ovl * ri:
+                        max_ovl = delta / ri
+                    # the contact's moment on the wall: the increment of the wall's torque
+                    dm = (wtb[t, w, 0] - m0x, wtb[t, w, 1] - m0y, wtb[t, w, 2] - m0z)
+                    accumulate_wall_contact(fields, t, tri, (nx, ny, nz), (-fx, -fy, -fz),
+                                            (vx, vy, vz), dm, rot, dt, new)  # fmt: skip
+                if stale != 0:
+                    for s in range(n_slots):
+                        if stale & (1 << s):
+                            wkey[base + s] = -1
+                            for k in range(HIST_WIDTH):
+                                whist[base + s, k] = 0.0
+    return ncont, status, max_ovl, dis
+
+
+@njit(cache=True)
+def advance_meshes(walls, ms, s, dt):
+    """Rotate every moving mesh of the `MeshSet` ``ms`` by one step (step s of the current
+    call) and set its omega, also in the ``walls`` table."""
+    womg = walls.angular_velocity
+    table = ms.omega_table
+    for m in range(ms.wall.shape[0]):
+        if ms.moving[m] == 0:
+            continue
+        if table.shape[0] > 0:
+            k = min(s, table.shape[0] - 2)
+            w0 = table[k, m]
+            w1 = table[k + 1, m]
+            ms.angle[m] += 0.5 * (w0 + w1) * dt
+            ms.omega[m] = w1
+        else:
+            ms.angle[m] += ms.omega[m] * dt
+        axis_rotation(ms.axis[m], ms.angle[m], ms.rot[m])
+        w = ms.wall[m]
+        for a in range(3):
+            womg[w, a] = ms.omega[m] * ms.axis[m, a]
+
+
+@njit(cache=True)
+def mesh_overlap_ratios(mesh_walls, pos, rad, best):
+    """Largest mesh-wall overlap / radius of each particle into best (n,) (no forces)."""
+    ms = mesh_walls.meshes
+    block = ms.body_pos.shape[0] // max(ms.n_chunks[0], 1)
+    cap = ms.capacity[0]
+    n = pos.shape[0]
+    no_key = np.zeros(0, np.int64)
+    no_hist = np.zeros((0, HIST_WIDTH))
+    for m in range(ms.wall.shape[0]):
+        grid = _mesh_grid(ms, m)
+        for b0 in range(0, n, block):
+            b1 = min(n, b0 + block)
+            rows = _block_to_body(ms, m, pos, rad, b0, b1, 0, no_key, no_hist, 0, 0)
+            contacts_kernel(ms.body_pos, ms.block_rad, 0, rows, grid, mesh_walls.triangles,
+                            mesh_walls.hits, cap, ms.counts)  # fmt: skip
+            for r in range(rows):
+                i = ms.block_idx[r]
+                for j in range(r * cap, r * cap + max(ms.counts[r], 0)):
+                    ratio = (mesh_walls.hits.overlap[j] - ms.contact_range[0]) / rad[i]
+                    if ratio > best[i]:
+                        best[i] = ratio
