@@ -17,6 +17,14 @@ compile-time constants (``numba.literally``), so each combination compiles to it
   ``COH_ADHESION`` (seed 003 eq. 11: constant attraction f_adh g min(m_i, m_j) while the gap is
   below d_adh).
 
+Each slot is one inline function (:func:`normal_cohesion`, :func:`tangential_mindlin`,
+:func:`rolling_resistance`, and the dissipation accounting :func:`dashpot_dissipation` and
+:func:`stiffness_dissipation`); each declares the history columns it keeps per contact
+(``*_HISTORY``, as LAMMPS GRANULAR's sub-models declare their history size), and
+:func:`contact_law_dissipation` composes them. The running dissipation (J) and the spring
+energies the accounting needs are handed from slot to slot as values, never through shared
+scratch.
+
 Conventions of every function here: ``n`` is the unit normal pointing from partner j to particle
 i, ``delta`` the overlap (m, negative for a gap), ``v`` the velocity of i's contact point relative
 to j's, ``w`` = omega_i - omega_j. The returned force and rolling torque act on i; j gets the
@@ -38,10 +46,14 @@ COH_NONE = 0
 COH_JKR = 1
 COH_ADHESION = 2
 
-HIST_WIDTH = 7
+#: History columns each slot keeps per contact.
+TANGENTIAL_HISTORY = 3  # Mindlin spring displacement (3, m)
+ROLLING_HISTORY = 3  # EPSD rolling rotation (3, rad); the constant torque keeps none but the row
+NORMAL_HISTORY = 1  # JKR: the contact is touching (1.0) or not (0.0)
 H_TANGENTIAL = 0
-H_ROLLING = 3
-H_TOUCH = 6
+H_ROLLING = H_TANGENTIAL + TANGENTIAL_HISTORY
+H_TOUCH = H_ROLLING + ROLLING_HISTORY
+HIST_WIDTH = H_TOUCH + NORMAL_HISTORY
 
 _SQRT_5_6 = math.sqrt(5.0 / 6.0)
 
@@ -222,6 +234,62 @@ def contact_law_dissipation(
     spring energy left in a history row when the contact ends (zero for Hertz, whose stiffness
     vanishes with the overlap).
     """
+    touching, fn_el, s_n, a, f_po, f_adh = normal_cohesion(
+        cohesion, p, delta, r_eff, m_min, g_mag, hist, row
+    )
+    if not touching:
+        for k in range(HIST_WIDTH):
+            hist[row, k] = 0.0
+        if f_adh > 0.0:
+            return True, -f_adh * nx, -f_adh * ny, -f_adh * nz, 0.0, 0.0, 0.0, 0.0
+        return False, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
+
+    # normal force with Tsuji/EDEM damping (beta <= 0)
+    vn = vx * nx + vy * ny + vz * nz
+    fn_d = 2.0 * _SQRT_5_6 * p.beta * math.sqrt(s_n * m_eff) * vn
+    fn = fn_el + fn_d
+    f_crit = abs(fn + 2.0 * f_po)
+    track = p.track_dissipation != 0.0
+    dis = 0.0
+    if track:
+        dis = dashpot_dissipation(fn_d, vn, fn, f_adh, m_eff, dt)
+    ftx, fty, ftz, spring2, dis = tangential_mindlin(
+        p, a, m_eff, f_crit, nx, ny, nz, vn, vx, vy, vz, hist, row, dt, track, dis
+    )
+    mx, my, mz, spring2, dis = rolling_resistance(
+        rolling, p, r_eff, i_eff, s_n, f_crit, nx, ny, nz, wx, wy, wz, hist, row, dt, track,
+        spring2, dis,
+    )  # fmt: skip
+    if track and spring2 > 0.0:
+        dis = stiffness_dissipation(cohesion, p, a, r_eff, delta, vn, dt, spring2, dis)
+    fnet = fn - f_adh
+    return True, fnet * nx + ftx, fnet * ny + fty, fnet * nz + ftz, mx, my, mz, dis
+
+
+@njit(cache=True, inline="always")
+def normal_cohesion(cohesion, p, delta, r_eff, m_min, g_mag, hist, row):
+    """Normal slot: the elastic normal force with its cohesion (``NORMAL_HISTORY`` columns).
+
+    Hertz, or JKR when ``cohesion`` is ``COH_JKR`` and the pair has a work of adhesion (a JKR
+    contact stays touching in tension until the pull-off separation: its flag is kept in
+    column ``H_TOUCH``); the constant adhesion of ``COH_ADHESION`` acts while the gap is below
+    d_adh, touching or not.
+
+    Returns
+    -------
+    touching : bool
+        The surfaces are in (elastic) contact.
+    fn_el : float
+        Elastic normal force, N (positive repulsive).
+    s_n : float
+        Normal stiffness dF/ddelta, N/m.
+    a : float
+        Contact radius, m.
+    f_po : float
+        JKR pull-off force 1.5 pi w R*, N (0 otherwise; it raises the Coulomb limits).
+    f_adh : float
+        Constant adhesion, N (attractive, 0 otherwise).
+    """
     touching = False
     fn_el = 0.0
     s_n = 0.0
@@ -239,40 +307,52 @@ def contact_law_dissipation(
     elif delta > 0.0:
         touching = True
         fn_el, s_n, a = hertz_normal(p.e_star, r_eff, delta)
+    if touching and cohesion == COH_JKR:
+        hist[row, H_TOUCH] = 1.0
 
     f_adh = 0.0
     if cohesion == COH_ADHESION:
         if p.f_adh > 0.0 and delta > -p.d_adh:
             f_adh = p.f_adh * g_mag * m_min
+    return touching, fn_el, s_n, a, f_po, f_adh
 
-    if not touching:
-        for k in range(HIST_WIDTH):
-            hist[row, k] = 0.0
-        if f_adh > 0.0:
-            return True, -f_adh * nx, -f_adh * ny, -f_adh * nz, 0.0, 0.0, 0.0, 0.0
-        return False, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
-    if cohesion == COH_JKR:
-        hist[row, H_TOUCH] = 1.0
 
-    # normal force with Tsuji/EDEM damping (beta <= 0)
-    vn = vx * nx + vy * ny + vz * nz
-    fn_d = 2.0 * _SQRT_5_6 * p.beta * math.sqrt(s_n * m_eff) * vn
-    fn = fn_el + fn_d
-    f_crit = abs(fn + 2.0 * f_po)
+@njit(cache=True, inline="always")
+def dashpot_dissipation(fn_d, vn, fn, f_adh, m_eff, dt):
+    """Dissipation accounting: the normal dashpot's work this step, J.
+
+    -F_d,n . u_n dt with u_n the half-step normal velocity plus half a step of the
+    acceleration the contact's own force gives the pair (see :func:`contact_law_dissipation`).
+    """
     half_dt = 0.5 * dt
-    track = p.track_dissipation != 0.0
-    dis = 0.0
-    if track:
-        dis = -fn_d * (vn + half_dt * (fn - f_adh) / m_eff) * dt
+    return -fn_d * (vn + half_dt * (fn - f_adh) / m_eff) * dt
 
-    # tangential: Mindlin spring with history, rotated into the current tangent plane
+
+@njit(cache=True, inline="always")
+def tangential_mindlin(p, a, m_eff, f_crit, nx, ny, nz, vn, vx, vy, vz, hist, row, dt, track,
+                       dis):  # fmt: skip
+    """Tangential slot: Mindlin spring with Coulomb cap (``TANGENTIAL_HISTORY`` columns).
+
+    The spring (columns ``H_TANGENTIAL`` ..) is rotated into the current tangent plane with
+    its length kept, loaded by the tangential velocity, damped, capped at mu f_crit with the
+    spring truncated to the cap.
+
+    Returns
+    -------
+    ftx, fty, ftz : float
+        Tangential force on i, N.
+    spring2 : float
+        S_t |h_old|^2: twice the spring energy at the old length, J (stiffness accounting).
+    dis : float
+        ``dis`` plus this slot's dissipation when ``track``, J.
+    """
     vtx = vx - vn * nx
     vty = vy - vn * ny
     vtz = vz - vn * nz
     s_t = 8.0 * p.g_star * a
     hx, hy, hz = _rotate_keep_length(hist, row, H_TANGENTIAL, nx, ny, nz)
     h_old2 = hx * hx + hy * hy + hz * hz
-    spring2 = s_t * h_old2  # 2 x spring energies at the old length, J (the stiffness term below)
+    spring2 = s_t * h_old2
     hx += vtx * dt
     hy += vty * dt
     hz += vtz * dt
@@ -300,8 +380,27 @@ def contact_law_dissipation(
     hist[row, H_TANGENTIAL] = hx
     hist[row, H_TANGENTIAL + 1] = hy
     hist[row, H_TANGENTIAL + 2] = hz
+    return ftx, fty, ftz, spring2, dis
 
-    # rolling resistance on the rolling part of the relative angular velocity
+
+@njit(cache=True, inline="always")
+def rolling_resistance(rolling, p, r_eff, i_eff, s_n, f_crit, nx, ny, nz, wx, wy, wz, hist, row,
+                       dt, track, spring2, dis):  # fmt: skip
+    """Rolling slot: constant torque or EPSD on the rolling part of w (``ROLLING_HISTORY``).
+
+    ``ROLL_CONSTANT``: torque mu_r R* f_crit against the relative rolling angular velocity,
+    limited to what stops it within one step. ``ROLL_EPSD``: spring k_r (columns
+    ``H_ROLLING`` ..) and dashpot C_r, capped at mu_r R* f_crit with the spring truncated.
+
+    Returns
+    -------
+    mx, my, mz : float
+        Rolling torque on i, N m (0 when mu_r = 0).
+    spring2 : float
+        ``spring2`` plus k_r |t_old|^2 when k_r scales with S_n, J.
+    dis : float
+        ``dis`` plus this slot's dissipation when ``track``, J.
+    """
     mx = 0.0
     my = 0.0
     mz = 0.0
@@ -320,7 +419,7 @@ def contact_law_dissipation(
                 mz = -m_mag * wrz / wr
                 if track:
                     # u_r = w_r - k_w m_mag: the couple's own change of w_r over half a step
-                    k_w = half_dt / (_SOLID_SPHERE_FRACTION * i_eff)
+                    k_w = 0.5 * dt / (_SOLID_SPHERE_FRACTION * i_eff)
                     dis += m_mag * (wr - k_w * m_mag) * dt
         else:
             k_r = p.k_roll
@@ -361,17 +460,23 @@ def contact_law_dissipation(
             hist[row, H_ROLLING] = tx
             hist[row, H_ROLLING + 1] = ty
             hist[row, H_ROLLING + 2] = tz
+    return mx, my, mz, spring2, dis
 
-    # the springs' stiffness scales with the contact radius a; over the step the overlap changed
-    # by -vn dt, so S_prev - S = -S da / a and the springs lose (S_prev - S) |h|^2 / 2
-    if track and spring2 > 0.0:
-        if cohesion == COH_JKR and p.w_adh > 0.0:
-            c = math.sqrt(2.0 * math.pi * p.w_adh / (p.e_star * a))
-            ddelta_da = 2.0 * a / r_eff - 0.5 * c
-            if ddelta_da > 0.0:
-                dis += 0.5 * spring2 * vn * dt / (ddelta_da * a)
-        else:
-            dis += 0.25 * spring2 * vn * dt / delta
 
-    fnet = fn - f_adh
-    return True, fnet * nx + ftx, fnet * ny + fty, fnet * nz + ftz, mx, my, mz, dis
+@njit(cache=True, inline="always")
+def stiffness_dissipation(cohesion, p, a, r_eff, delta, vn, dt, spring2, dis):
+    """Dissipation accounting: what the springs lose as their stiffness follows the overlap.
+
+    The springs' stiffness scales with the contact radius a; over the step the overlap changed
+    by -vn dt, so S_prev - S = -S da / a and the springs lose (S_prev - S) |h|^2 / 2
+    (``spring2`` = S |h|^2 summed over the springs whose stiffness scales). Returns ``dis``
+    plus that, J.
+    """
+    if cohesion == COH_JKR and p.w_adh > 0.0:
+        c = math.sqrt(2.0 * math.pi * p.w_adh / (p.e_star * a))
+        ddelta_da = 2.0 * a / r_eff - 0.5 * c
+        if ddelta_da > 0.0:
+            dis += 0.5 * spring2 * vn * dt / (ddelta_da * a)
+    else:
+        dis += 0.25 * spring2 * vn * dt / delta
+    return dis
