@@ -48,7 +48,9 @@ def test_export_c_compiles_and_matches(model, tmp_path, capsys):
     assert capsys.readouterr().out.strip() == f"wrote {out}"
     (tmp_path / "main.c").write_text(
         "#include <stdio.h>\ndouble ymod(double, double, int *);\n"
-        'int main(void) { int o; printf("%.17g %d\\n", ymod(0.3, -0.7, &o), o); return 0; }\n'
+        # ymod runs before o is read: C leaves the order of printf's arguments unspecified
+        "int main(void) { int o = -1; double y = ymod(0.3, -0.7, &o);\n"
+        'printf("%.17g %d\\n", y, o); return 0; }\n'
     )
     exe = tmp_path / "a.out"
     subprocess.run(["cc", "-std=c99", "-o", str(exe), str(out), str(tmp_path / "main.c")],
