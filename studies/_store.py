@@ -275,18 +275,9 @@ class RunStore:
 
     def keys(self, status: str | None = None, role: str | None = None) -> list[str]:
         """Point keys in design order, optionally filtered by status and role."""
-        query = "SELECT key FROM points"
-        clauses, args = [], []
         if status is not None:
             _check_status(status)
-            clauses.append("status = ?")
-            args.append(status)
-        if role is not None:
-            clauses.append("role = ?")
-            args.append(role)
-        if clauses:
-            query += " WHERE " + " AND ".join(clauses)
-        query += " ORDER BY role, design_index"
+        query, args = _points_query("key", status=status, role=role)
         return [row["key"] for row in self._db.execute(query, args)]
 
     def point(self, key: str) -> dict:
@@ -364,12 +355,7 @@ class RunStore:
         (`<name>` and `<name>_stderr`), read from one consistent snapshot. ``cpu_time`` (s) is
         the worker process's CPU time for the point as the runner measured it (None for
         results stored before it did)."""
-        query = "SELECT * FROM points"
-        args: tuple = ()
-        if role is not None:
-            query += " WHERE role = ?"
-            args = (role,)
-        query += " ORDER BY role, design_index"
+        query, args = _points_query("*", role=role)
         with self._snapshot():
             point_rows = self._db.execute(query, args).fetchall()
             response_rows = self._db.execute(
@@ -413,12 +399,7 @@ class RunStore:
         (point, pitch, surface): ``key``, ``role``, ``design_index`` and the columns of
         `solver._wall_regions.region_table` (area m2, torque N m, shear_power W, shear_intensity
         W/m2, ...). Empty when no stored result carries them (e.g. a non-DEM evaluator)."""
-        query = "SELECT key, role, design_index, result FROM points WHERE status = 'done'"
-        args: tuple = ()
-        if role is not None:
-            query += " AND role = ?"
-            args = (role,)
-        query += " ORDER BY role, design_index"
+        query, args = _points_query("key, role, design_index, result", status="done", role=role)
         rows = []
         for row in self._db.execute(query, args):
             result = json.loads(row["result"]) if row["result"] else {}
@@ -440,6 +421,18 @@ class RunStore:
 def _check_status(status: str) -> None:
     if status not in STATUSES:
         raise ValueError(f"status must be one of {', '.join(STATUSES)}, got {status!r}")
+
+
+def _points_query(columns: str, *, status: str | None = None, role: str | None = None):
+    """SELECT `columns` FROM points, filtered by status and role where given, in design
+    order; returns (query, parameters)."""
+    clauses, args = [], []
+    for name, value in (("status", status), ("role", role)):
+        if value is not None:
+            clauses.append(f"{name} = ?")
+            args.append(value)
+    where = " WHERE " + " AND ".join(clauses) if clauses else ""
+    return f"SELECT {columns} FROM points{where} ORDER BY role, design_index", tuple(args)
 
 
 def _decode_point(row: sqlite3.Row) -> dict:
