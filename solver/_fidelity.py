@@ -18,7 +18,9 @@ the smallest of:
   dropped for that point and the result records ``clearance_resolved = False``;
 * or exactly ``parcel_diameter`` when a preset fixes it (:func:`derive`, custom ladders).
 
-d is never finer than the material's own DEM particles (scale >= 1). Unless the size was fixed,
+d is never finer than the material's own DEM particles (scale >= 1), except a size fixed by
+the caller: that may go below them down to the real particles (:func:`finest_scale`). Unless
+the size was fixed,
 it is then moved out of the flight-rim entrapment band (clearance, 2 clearance) by
 :func:`clear_of_entrapment`: a parcel in that band is caught between the rim and the housing
 and driven into the housing by the kinematic screw. Where a coarse parcel takes the coarser way
@@ -262,8 +264,8 @@ def derive(preset: Fidelity | str, *, parcel_diameter: float, name: str | None =
     preset : Fidelity or str
         The preset whose stiffness, time-step, duration, filling and mesh rules are kept.
     parcel_diameter : float
-        Largest-particle diameter, m, > 0 (never finer than the material's own particles:
-        :func:`resolve` keeps scale >= 1).
+        Largest-particle diameter, m, > 0 (:func:`resolve` keeps it at or above the real
+        particles, :func:`finest_scale`).
     name : str, optional
         Defaults to ``"<preset>@<diameter in mm>mm"``.
 
@@ -524,11 +526,25 @@ def estimated_particles(preset: Fidelity, conveyor, material, scale: float) -> i
     return int(round(solid / mean_volume))
 
 
+def finest_scale(material) -> float:
+    """Smallest coarse-graining factor a caller-fixed parcel size may reach.
+
+    The material's DEM particles stand for ``coarse_graining`` real particles across; a ladder
+    may refine down to the real particles (``1 / coarse_graining``, 1 where the DEM particles
+    are the real ones). A material whose DEM particles are not a defined coarse graining of the
+    real grain (``coarse_graining`` None: seed 002's 6 mm spheres for a 1-20 um powder) has no
+    floor here beyond the parcel size itself.
+    """
+    if material.coarse_graining is None:
+        return 0.0
+    return min(1.0, 1.0 / material.coarse_graining)
+
+
 def _coarse_graining(preset: Fidelity, conveyor, material, depth: float) -> float:
     """The coarse-graining factor by the resolution rules of the module docstring."""
     own = 2.0 * material.max_radius
     if preset.parcel_diameter is not None:
-        return max(1.0, preset.parcel_diameter / own)
+        return max(finest_scale(material), preset.parcel_diameter / own)
     if preset.diameters_across is None:
         return 1.0
     diameter = depth / preset.diameters_across

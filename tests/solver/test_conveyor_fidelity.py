@@ -259,10 +259,24 @@ def test_derive_fixes_the_parcel_size_and_keeps_the_numerics():
     assert rung.name == "quick@8mm" and rung.overlap_ratio == _fidelity.get("quick").overlap_ratio
     res = _fidelity.resolve(rung, SEED_004, alumina, 200.0)
     assert res.parcel_diameter == pytest.approx(0.008)  # in the 5.4-12.6 mm band: not moved
-    finer_than_material = _fidelity.resolve(
-        _fidelity.derive("fine", parcel_diameter=0.001), SEED_004, alumina, 200.0
-    )
-    assert finer_than_material.scale == 1.0
     for bad in (0.0, -0.004, math.nan, "8mm", True):
         with pytest.raises(ValueError, match="parcel_diameter must be a number > 0 m"):
             _fidelity.derive("quick", parcel_diameter=bad)
+
+
+def test_a_fixed_parcel_size_refines_below_the_dem_particles_down_to_the_real_ones():
+    def diameter(material, d):
+        rung = _fidelity.derive("fine", parcel_diameter=d)
+        return _fidelity.resolve(rung, SEED_004, material, 200.0).parcel_diameter
+
+    alumina = materials.get("alumina-abrasive")  # 2.7 mm DEM particles, coarse graining 18
+    assert diameter(alumina, 0.001) == pytest.approx(0.001)
+    real = 2.0 * alumina.max_radius / alumina.coarse_graining  # 0.15 mm
+    assert diameter(alumina, 0.05e-3) == pytest.approx(real)
+    # seed 002's 6 mm spheres are no defined coarse graining of a 1-20 um powder: no floor
+    limestone = materials.get("limestone-powder")
+    assert limestone.coarse_graining is None
+    assert diameter(limestone, 0.004) == pytest.approx(0.004)
+    concrete = materials.get("concrete")  # its DEM particles are the real ones
+    assert concrete.coarse_graining == 1.0
+    assert diameter(concrete, 1e-4) == pytest.approx(2.0 * concrete.max_radius)
