@@ -998,6 +998,7 @@ _TOP_KEYS = {
     "notes": False,
     "references": True,
     "batch_time": False,
+    "calibration": False,  # how a calibrated material's values were found (a record, not read)
 }
 _PHASE_KEYS = {f.name: f.default is dataclasses.MISSING for f in dataclasses.fields(Phase)}
 _CONTACT_KEYS = {"pair": True} | {
@@ -1069,10 +1070,12 @@ def _index() -> tuple[str, ...]:
     return listed
 
 
-def _build(name: str) -> tuple[BulkMaterial, _BatchTimeCohesion | None]:
-    """The material of ``catalogue/<name>.toml`` and its batch-time law, if it has one."""
-    where = f"{name}.toml"
-    raw = _fields(_read(name), _TOP_KEYS, where)
+def _build(name: str, table: dict | None = None,
+           where: str | None = None) -> tuple[BulkMaterial, _BatchTimeCohesion | None]:  # fmt: skip
+    """The material of ``catalogue/<name>.toml`` (or of the parsed file ``table`` read from
+    ``where``) and its batch-time law, if it has one."""
+    where = where or f"{name}.toml"
+    raw = _fields(_read(name) if table is None else table, _TOP_KEYS, where)
     if raw["name"] != name:
         raise ValueError(f"{where} name must be the file's name {name!r}, got {raw['name']!r}")
     wall = WallMaterial(**_fields(raw.get("wall", {}), _WALL_KEYS, f"{where} [wall]"))
@@ -1140,14 +1143,48 @@ def names() -> tuple[str, ...]:
     return _index()
 
 
+def load(path: str | Path) -> BulkMaterial:
+    """A material from a TOML file in the catalogue's format outside the catalogue (e.g. the one
+    ``screwdoe calibrate`` writes); its name is the file's ``name``.
+
+    Parameters
+    ----------
+    path : str or Path
+        The ``.toml`` file (a relative path from the working directory).
+
+    Returns
+    -------
+    BulkMaterial
+
+    Raises
+    ------
+    ValueError
+        If the file is not valid TOML or breaks a rule of the format (the message names the
+        file, the key, the rule and the value).
+    FileNotFoundError
+        If there is no such file.
+    """
+    path = Path(path)
+    with path.open("rb") as f:
+        try:
+            raw = tomllib.load(f)
+        except tomllib.TOMLDecodeError as exc:
+            raise ValueError(f"material file {path} must be valid TOML: {exc}") from None
+    name = raw.get("name")
+    if not isinstance(name, str) or not name:
+        raise ValueError(f"material file {path} name must be a non-empty string, got {name!r}")
+    return _build(name, raw, str(path))[0]
+
+
 def get(name: str) -> BulkMaterial:
-    """The catalogue material called ``name``, as its TOML file gives it.
+    """The catalogue material called ``name``, as its TOML file gives it, or the material of a
+    file: a ``name`` ending in ``.toml`` is a path (:func:`load`).
 
     Parameters
     ----------
     name : str
         One of :func:`names`: "limestone-powder", "concrete", "alumina-abrasive",
-        "fine-powder".
+        "fine-powder"; or the path of a material file ``*.toml``.
 
     Returns
     -------
@@ -1158,6 +1195,8 @@ def get(name: str) -> BulkMaterial:
     ValueError
         If ``name`` is not a catalogue material (the message lists the known ones).
     """
+    if isinstance(name, str | Path) and str(name).endswith(".toml"):
+        return load(name)
     if not isinstance(name, str) or name not in _index():
         raise ValueError(f"material must be one of {', '.join(_index())}, got {name!r}")
     return _build(name)[0]

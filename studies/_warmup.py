@@ -108,7 +108,7 @@ def warmup_inputs(inputs: Mapping) -> dict:
     return {**inputs, "fidelity": WARMUP_FIDELITY}
 
 
-def warm_kernels(inputs: Mapping, announce: bool = True) -> WarmUp:
+def warm_kernels(inputs: Mapping, announce: bool = True, run=None) -> WarmUp:
     """Compile the solver's kernels here if the cache is cold, by simulating `inputs` at smoke.
 
     Parameters
@@ -118,6 +118,9 @@ def warm_kernels(inputs: Mapping, announce: bool = True) -> WarmUp:
         `WARMUP_FIDELITY`, its result discarded.
     announce : bool
         Say on stderr that the kernels are being compiled (minutes) and how long it took.
+    run : callable, optional
+        ``run(inputs)`` compiles them instead (a point of another kind, e.g. a calibration's
+        bulk tests, `studies._calibration_tests.warmup_bulk_tests`).
 
     Returns
     -------
@@ -145,7 +148,10 @@ def warm_kernels(inputs: Mapping, announce: bool = True) -> WarmUp:
 
     error = None
     try:
-        simulate_point(warmup_inputs(inputs))
+        if run is None:
+            simulate_point(warmup_inputs(inputs))
+        else:
+            run(inputs)
     except Exception as exc:  # noqa: BLE001 - reported, the study goes on
         error = f"{type(exc).__name__}: {exc}".splitlines()[0]
         log.warning("kernel warm-up simulation failed (%s); workers compile what is missing", error)

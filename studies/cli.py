@@ -23,6 +23,7 @@ COMMAND_MODULES = (
     "optimize",
     "run",
     "convergence",
+    "calibrate",
     "report",
     "export",
     "status",
