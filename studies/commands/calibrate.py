@@ -44,7 +44,9 @@ def run(args) -> int:
         outcome = run_calibration(spec, out, pool, progress=not args.no_progress)
     finally:
         pool.close()
-    print(f"calibration {spec.name}: {outcome.done} points done, {outcome.failed} failed")
+    design = int((outcome.analysis.data["status"] == "done").sum())
+    print(f"calibration {spec.name}: {design} design points and {outcome.done - design} "
+          f"confirmation runs done, {outcome.failed} failed")  # fmt: skip
     solution = outcome.analysis.solution
     if solution is None:
         print(f"no solution: {outcome.analysis.error}")

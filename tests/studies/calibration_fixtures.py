@@ -38,3 +38,75 @@ def analytic_bulk_tests(inputs):
     rng = np.random.default_rng(int.from_bytes(hashlib.sha256(tag).digest()[:8], "little"))
     responses = {q: (truth[q] + NOISE[q] * rng.normal(), NOISE[q]) for q in inputs["quantities"]}
     return PointOutcome(responses=responses, record={"truth": truth})
+
+
+class CountingPool:
+    """Runs each submitted point at once, in this process, and counts them; raises
+    KeyboardInterrupt (as Ctrl-C) when the (n+1)-th point is submitted if ``interrupt_after``
+    is n."""
+
+    def __init__(self, interrupt_after: int | None = None):
+        from multifidelity_fixtures import InlinePool
+
+        self._inline = InlinePool()
+        self.interrupt_after = interrupt_after
+
+    @property
+    def submitted(self) -> list[dict]:
+        return self._inline.submitted
+
+    def capacity(self) -> int:
+        return 1
+
+    def submit(self, fn, *args):
+        if self.interrupt_after is not None and len(self.submitted) == self.interrupt_after:
+            raise KeyboardInterrupt
+        return self._inline.submit(fn, *args)
+
+    def as_completed(self, futures):
+        return self._inline.as_completed(futures)
+
+    def close(self, cancel: bool = False) -> None:
+        pass
+
+    def describe(self) -> str:
+        return "in-process counting pool"
+
+
+def spec_text(targets: dict, *, uncertainties=None, points: int = 16, replicates: int = 2,
+              extra: str = "", parameters: str | None = None) -> str:  # fmt: skip
+    """A two-parameter calibration file (friction 0.1-0.9, rolling friction of both pairs
+    0.05-0.6) for the stand-in, with ``targets`` (quantity -> value)."""
+    uncertainties = {**DEFAULT_UNCERTAINTIES, **(uncertainties or {})}
+    blocks = "".join(
+        f'[[targets]]\nquantity = "{q}"\nvalue = {v!r}\nuncertainty = {uncertainties[q]!r}\n'
+        f'source = "stand-in"\n\n'
+        for q, v in targets.items()
+    )
+    parameters = PARAMETERS if parameters is None else parameters
+    return (
+        f'name = "stand-in-calibration"\nfidelity = "smoke"\nseed = 0\n'
+        f"replicates = {replicates}\n{extra}\n"
+        '[material]\nname = "limestone-powder"\n\n'
+        "[scaling]\nscale = 1.0\nyoungs_modulus = 6.5e7\n\n"
+        f'{blocks}{parameters}\n[design]\ntype = "lhs"\npoints = {points}\n'
+    )
+
+
+DEFAULT_UNCERTAINTIES = {
+    "angle_of_repose_deg": 1.0,
+    "bulk_density": 15.0,
+    "friction_angle_deg": 1.0,
+}
+
+PARAMETERS = """[[parameters]]
+name = "friction"
+low = 0.1
+high = 0.9
+
+[[parameters]]
+name = "rolling_friction"
+field = ["rolling_friction", "wall_rolling_friction"]
+low = 0.05
+high = 0.6
+"""
