@@ -11,16 +11,25 @@ the user's cache directory instead:
 3. else ``screwdoe/numba`` in the platform's user cache directory: ``$XDG_CACHE_HOME`` or
    ``~/.cache`` on Linux, ``~/Library/Caches`` on macOS, ``%LOCALAPPDATA%`` on Windows.
 
-Installs never mix: inside that directory numba files each source folder's kernels under the
-folder's name and a hash of its absolute path, and it checks every entry against its source
-file's modification time and size before loading it.
+Inside that directory the kernels go into ``src-<digest>``, the digest of every source file of
+the solver package. numba checks a cached kernel only against the file that defines it, so a
+kernel that inlines a function from another module (the contact law, the wall kernels) would
+load stale after that module changed; the digest folder makes any change to the solver's
+sources a fresh cache. Installs never mix: inside it numba files each source folder's kernels
+under the folder's name and a hash of its absolute path. Only the ``KEEP_SOURCE_VERSIONS`` most
+recently used digest folders are kept.
 """
 
 from __future__ import annotations
 
+import hashlib
 import os
+import shutil
 import sys
 from pathlib import Path
+
+#: Digest folders (source versions) kept in the cache root; older ones are removed.
+KEEP_SOURCE_VERSIONS = 4
 
 
 def user_cache_root() -> Path:
@@ -44,14 +53,53 @@ def kernel_cache_dir() -> Path:
     return user_cache_root() / "screwdoe" / "numba"
 
 
+def source_digest(*package_dirs: Path) -> str:
+    """12 hex digits of SHA-256 over the ``*.py`` files under ``package_dirs`` (their paths
+    relative to each directory's parent, and their bytes), in sorted order."""
+    digest = hashlib.sha256()
+    for root in package_dirs:
+        root = Path(root)
+        for path in sorted(root.rglob("*.py")):
+            digest.update(path.relative_to(root.parent).as_posix().encode())
+            digest.update(path.read_bytes())
+    return digest.hexdigest()[:12]
+
+
+def versioned_cache_dir(root: Path, digest: str) -> Path:
+    """``root / src-<digest>``, or ``root`` itself if it is already that folder (a worker
+    process inherits the configured path through ``NUMBA_CACHE_DIR``)."""
+    leaf = f"src-{digest}"
+    return root if root.name == leaf else root / leaf
+
+
+def prune_source_versions(root: Path, keep: int = KEEP_SOURCE_VERSIONS) -> list[Path]:
+    """Remove all but the ``keep`` most recently modified ``src-*`` folders of ``root``;
+    returns the removed ones. A folder another process is still using is recompiled there."""
+    if not root.is_dir():
+        return []
+    versions = sorted(
+        (p for p in root.glob("src-*") if p.is_dir()), key=lambda p: p.stat().st_mtime
+    )
+    removed = versions[: max(0, len(versions) - keep)]
+    for path in removed:
+        shutil.rmtree(path, ignore_errors=True)
+    return removed
+
+
 def configure_kernel_cache() -> Path:
-    """Point numba's cache at `kernel_cache_dir()`; call before any kernel is decorated.
+    """Point numba's cache at this source version's folder of `kernel_cache_dir()`; call
+    before any kernel is decorated.
 
     The environment variable is set too, so that worker processes started from here (process
     pools, Dask workers spawned locally) and numba's own re-reading of its configuration at
     each compilation use the same directory.
     """
-    path = kernel_cache_dir()
+    root = kernel_cache_dir()
+    path = versioned_cache_dir(root, source_digest(Path(__file__).resolve().parent))
+    if path != root:
+        path.mkdir(parents=True, exist_ok=True)
+        os.utime(path)  # marks this version as the most recently used
+        prune_source_versions(root)
     os.environ["NUMBA_CACHE_DIR"] = str(path)
     from numba.core import config
 

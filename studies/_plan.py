@@ -74,18 +74,11 @@ def solver_version() -> str:
 
 @functools.cache
 def _source_digest() -> str:
-    import hashlib
-
     import geometry
     import solver
+    from solver._kernel_cache import source_digest
 
-    digest = hashlib.sha256()
-    for package in (geometry, solver):
-        root = Path(package.__file__).parent
-        for path in sorted(root.rglob("*.py")):
-            digest.update(path.relative_to(root.parent).as_posix().encode())
-            digest.update(path.read_bytes())
-    return digest.hexdigest()[:12]
+    return source_digest(*(Path(package.__file__).parent for package in (geometry, solver)))
 
 
 def doe_factors(spec: StudySpec) -> list:

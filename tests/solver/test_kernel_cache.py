@@ -37,3 +37,44 @@ def test_engine_kernels_cache_outside_the_package():
     locator = _neighbors.permute_rows._cache._impl.locator
     cache_path = Path(locator.get_cache_path()).resolve()
     assert cache_path.is_relative_to(cache), cache_path
+
+
+def _package(tmp_path, name, text):
+    root = tmp_path / name / "solver"
+    root.mkdir(parents=True)
+    (root / "_law.py").write_text(text)
+    (root / "_step.py").write_text("from ._law import f\n")
+    return root
+
+
+def test_any_source_change_moves_the_kernels_to_a_new_folder(tmp_path):
+    """numba checks a cached kernel against its own file only; a kernel inlining `_law.f`
+    must not load stale after `_law.py` changes, so the folder follows every source file."""
+    before = _kernel_cache.source_digest(_package(tmp_path, "a", "def f(x):\n    return x\n"))
+    after = _kernel_cache.source_digest(_package(tmp_path, "b", "def f(x):\n    return 2 * x\n"))
+    same = _kernel_cache.source_digest(_package(tmp_path, "c", "def f(x):\n    return x\n"))
+    assert before != after and before == same
+    root = tmp_path / "cache"
+    assert _kernel_cache.versioned_cache_dir(root, before) == root / f"src-{before}"
+    # a worker process inherits the configured folder through NUMBA_CACHE_DIR: no nesting
+    inherited = _kernel_cache.versioned_cache_dir(root / f"src-{before}", before)
+    assert inherited == root / f"src-{before}"
+
+
+def test_the_engine_uses_its_source_versions_folder():
+    cache = Path(numba.core.config.CACHE_DIR)
+    package = Path(_neighbors.__file__).resolve().parent
+    assert cache.name == f"src-{_kernel_cache.source_digest(package)}"
+
+
+def test_only_the_most_recent_source_versions_are_kept(tmp_path):
+    import os
+
+    for age, name in enumerate(["src-new", "src-mid", "src-old", "src-oldest"]):
+        folder = tmp_path / name
+        folder.mkdir()
+        os.utime(folder, (1e9 - age * 1e3, 1e9 - age * 1e3))
+    (tmp_path / "unrelated").mkdir()
+    removed = _kernel_cache.prune_source_versions(tmp_path, keep=2)
+    assert sorted(p.name for p in removed) == ["src-old", "src-oldest"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["src-mid", "src-new", "unrelated"]
