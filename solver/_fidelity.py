@@ -57,9 +57,11 @@ per cell.
 
 Length: in full mode a preset with ``max_pitches`` simulates at most that many pitches (inlet
 pitch, conveying pitches, the control section one pitch before the outlet) and scales torque,
-power and wear rate by length / simulated length (seed 004's premise that the material fills
-the whole length). Mass flow and shear intensity are not scaled. The truncation is recorded
-(``simulated_length``, ``length_scale``).
+power and wear rate to the whole length: the pitches beyond the simulated ones carry the last
+conveying pitch's load (:func:`solver._wall_regions.developed_length_factor`; an upper bound,
+warned, while the inlet's stress still decays along the simulated pitches). Mass flow and
+shear intensity are not scaled. The truncation is recorded (``simulated_length``,
+``length_scale``).
 """
 
 from __future__ import annotations

@@ -117,9 +117,14 @@ class ScrewRegions:
 
 
 def developed_length_factor(pitch_torques, simulated_pitches: int, full_pitches: float) -> float:
-    """Factor from a truncated run's torque to the whole conveyor's, scaling only the developed
-    pitches: inlet and last pitch as simulated, the developed pitches' mean torque over the
-    full length's ``full_pitches - 2`` other pitches.
+    """Factor from a truncated run's torque to the whole conveyor's: the simulated pitches as
+    simulated, and the ``full_pitches - simulated_pitches`` pitches beyond them at the torque of
+    the last conveying pitch (pitch n - 2, the one before the control pitch at the outlet).
+
+    Where the conveying pitches' torque is level (developed flow) this is the developed torque
+    over the unsimulated length. Where it still falls along the simulated pitches (a hopper's
+    stress decaying downstream), the last conveying pitch is the closest to developed, and the
+    estimate is an upper bound (`developing_ratio` measures how far from level).
 
     Parameters
     ----------
@@ -138,15 +143,25 @@ def developed_length_factor(pitch_torques, simulated_pitches: int, full_pitches:
     t = np.asarray(pitch_torques, dtype=float)
     if simulated_pitches < 3 or t.shape != (simulated_pitches,):
         raise ValueError(
-            f"pitch_torques must hold >= 3 pitches (inlet, developed, last), got {t.shape}"
+            f"pitch_torques must hold >= 3 pitches (inlet, conveying, last), got {t.shape}"
         )
     if full_pitches <= simulated_pitches + 1e-9:
         return 1.0
     total = float(t.sum())
-    whole = float(t[0] + t[-1] + t[1:-1].mean() * (full_pitches - 2.0))
     if total == 0.0:
         return full_pitches / simulated_pitches
-    return whole / total
+    return (total + float(t[-2]) * (full_pitches - simulated_pitches)) / total
+
+
+def developing_ratio(pitch_torques) -> float:
+    """Torque of the last two conveying pitches, the earlier over the later (pitches n - 3 and
+    n - 2 of n >= 4 simulated pitches; nan with fewer or a last conveying torque <= 0): 1 for
+    developed flow, above 1 while the inlet's stress still decays at the end of the simulated
+    length."""
+    t = np.asarray(pitch_torques, dtype=float)
+    if t.ndim != 1 or t.size < 4 or not t[-2] > 0.0:
+        return float("nan")
+    return float(t[-3] / t[-2])
 
 
 def region_table(regions: ScrewRegions, means: np.ndarray, stderrs: np.ndarray,

@@ -98,6 +98,10 @@ _FLIGHT_REGIONS = ("face_plus_x", "face_minus_x", "rim")
 #: Bed-kinematics signals sampled with the responses (see _conveyor_measure.bed_kinematics).
 _BED_KINEMATICS = ("axial_speed_ratio", "corotation")
 
+#: A truncated run whose second-to-last conveying pitch carries more than this fraction above
+#: the last one's torque is still developing (warned; details["torque_developing_ratio"]).
+DEVELOPING_TOLERANCE = 0.2
+
 #: Fields of to_dict() that are not plain data.
 _TABLE_FIELDS = ("timeseries", "revolutions", "wall_regions")
 
@@ -155,7 +159,8 @@ class ConveyorResult:
         in full mode).
     revolutions : pandas.DataFrame
         One row per revolution: the batch values the responses are averaged from, with
-        ``length_factor`` (whole-length over simulated torque, from the developed pitches) and
+        ``length_factor`` (whole-length over simulated torque: the pitches beyond the
+        simulated ones at the last conveying pitch's torque) and
         the screw torque of each surface class (``torque_<surface>``, N m, simulated section).
     wall_regions : pandas.DataFrame
         The steady window's screw loads per pitch and surface class (pushing face, trailing
@@ -170,7 +175,9 @@ class ConveyorResult:
         Everything else: theoretical capacity, steady window, mass balance, overlaps, timing,
         the steady means (with ``_stderr``) of axial_speed_ratio and corotation,
         ``pitch_fill`` and ``pitch_fill_stderr`` (each simulated pitch's fill, pitch 0 at the
-        feed end), and
+        feed end), ``torque_developing_ratio`` (the last two conveying pitches' torque ratio,
+        `solver._wall_regions.developing_ratio`; a truncated run above 1 +
+        ``DEVELOPING_TOLERANCE`` warns), and
         ``power_standard``: the DIN 15262 terms (``progress``, ``no_load``, ``lift``,
         ``total``, ``material``, and their inputs) with the ``band`` (None without an
         estimate). In periodic mode also the fill and the bed's packing at the start of
@@ -968,6 +975,30 @@ class _ConveyorRun:
             _wall_regions.developed_length_factor(per_pitch[:, 1], n, full),
         )
 
+    def _developing_ratio(self, pitch_torques) -> float:
+        """The last two conveying pitches' window torque ratio (`_wall_regions.
+        developing_ratio`; pitch_torques: revolutions x pitches, N m); warns when a truncated
+        run's torque still falls there by more than ``DEVELOPING_TOLERANCE`` and 2 standard
+        errors."""
+        mean = pitch_torques.mean(axis=0)
+        ratio = _wall_regions.developing_ratio(mean)
+        if self.length_scale == 1.0 or not math.isfinite(ratio):
+            return ratio
+        drop = pitch_torques[:, -3] - pitch_torques[:, -2]
+        stderr = drop.std(ddof=1) / math.sqrt(drop.size) if drop.size > 1 else 0.0
+        if ratio > 1.0 + DEVELOPING_TOLERANCE and drop.mean() > 2.0 * stderr:
+            warnings.warn(
+                f"the conveying pitches' torque still falls at the end of the {len(mean)} "
+                f"simulated pitches (pitch {len(mean) - 3}: {mean[-3]:.3g} N m, pitch "
+                f"{len(mean) - 2}: {mean[-2]:.3g} N m): the other pitches are taken at the "
+                "last one's torque, so torque, power and wear rate are an upper bound; "
+                "simulate more pitches (fidelity max_pitches) or the whole length for the whole "
+                "screw's power",
+                RuntimeWarning,
+                stacklevel=4,
+            )
+        return ratio
+
     def _sample_start(self):
         self._sample(self.sim)
         if self.bar is not None:
@@ -1050,6 +1081,7 @@ class _ConveyorRun:
         wall_regions = _wall_regions.region_table(
             self.regions, steady_loads.mean(axis=0), region_errors, self.omega
         )
+        developing = self._developing_ratio(steady_loads[:, :, :, 0].sum(axis=2))
         sim = self.sim
         details = {
             "theoretical_capacity": capacity,
@@ -1057,6 +1089,7 @@ class _ConveyorRun:
             "bulk_density_source": self.bulk_density_source,
             "free_volume": self.free_volume,
             "section_x": self.section_x,
+            "torque_developing_ratio": developing,
             "pitch_fill": self._pitch_fill(m),
             "pitch_fill_stderr": self._pitch_fill(e),
             "steady_start_time": window.start * self.period,

@@ -37,15 +37,34 @@ def test_surfaces_and_pitches_partition_the_screw_with_the_analytic_areas():
     assert shaft > 0.8 * math.pi * SEED_004.shaft_diameter * SEED_004.length
 
 
-def test_developed_scaling_keeps_inlet_and_last_pitch_and_scales_the_middle():
+def test_truncated_scaling_keeps_the_simulated_pitches_and_extends_the_last_conveying_one():
     # uniform pitches: the plain length ratio
     assert R.developed_length_factor([2.0, 2.0, 2.0, 2.0], 4, 12.0) == pytest.approx(3.0)
-    # a heavy inlet pitch counts once, the developed mean (1.5) fills the other 10 pitches
+    # a heavy inlet pitch counts once; the 8 pitches beyond the 4 take pitch 2's torque
     t = [5.0, 1.0, 2.0, 0.5]
-    assert R.developed_length_factor(t, 4, 12.0) == pytest.approx((5.0 + 0.5 + 1.5 * 10) / 8.5)
+    assert R.developed_length_factor(t, 4, 12.0) == pytest.approx((8.5 + 2.0 * 8) / 8.5)
     assert R.developed_length_factor(t, 4, 4.0) == 1.0
     with pytest.raises(ValueError, match="pitch_torques must hold >= 3 pitches"):
         R.developed_length_factor([1.0, 2.0], 2, 12.0)
+
+
+def test_a_decaying_torque_profile_is_overestimated_less_the_more_pitches_are_simulated():
+    """A whole screw whose pitch torque decays from the inlet to a plateau: a truncated run of
+    its first n pitches (the outlet pitch as the whole screw's) is an upper bound that closes
+    on the whole screw's torque as n grows, and `developing_ratio` falls to 1."""
+    k = np.arange(12)
+    whole = 0.1 + 1.4 * np.exp(-k / 1.2)  # N m per pitch
+    whole[-1] = 0.06  # the outlet pitch
+    errors, ratios = [], []
+    for n in (4, 6, 8):
+        simulated = np.append(whole[: n - 1], whole[-1])
+        estimate = simulated.sum() * R.developed_length_factor(simulated, n, 12.0)
+        errors.append(estimate / whole.sum() - 1.0)
+        ratios.append(R.developing_ratio(simulated))
+    assert all(e > 0 for e in errors) and errors[0] > errors[1] > errors[2]
+    assert errors[2] < 0.05 and ratios[0] > ratios[1] > ratios[2] > 1.0
+    assert R.developing_ratio([1.0, 0.5, 0.5, 0.2]) == pytest.approx(1.0)
+    assert math.isnan(R.developing_ratio([1.0, 0.5, 0.2]))
 
 
 @pytest.fixture(scope="module")
@@ -76,15 +95,13 @@ def test_region_torques_agree_with_the_sampled_screw_torque(smoke_run):
 
 
 def test_a_truncated_run_scales_only_the_developed_pitches(smoke_run):
-    """1 m of seed 004 simulated as its first 4 pitches at smoke: torque = inlet pitch + last
-    pitch + the developed pitches' mean over the other 10.1 pitches, revolution by revolution."""
+    """1 m of seed 004 simulated as its first 4 pitches at smoke: torque = the 4 pitches + the
+    last conveying pitch's over the other 8.1 pitches, revolution by revolution."""
     rev = smoke_run.revolutions
     full = 1.0 / SEED_004.pitch
     table = smoke_run.wall_regions.groupby("pitch")["torque"].sum().to_numpy()
     factor = R.developed_length_factor(table, 4, full)
-    assert factor == pytest.approx(
-        (table[0] + table[3] + 0.5 * (table[1] + table[2]) * (full - 2.0)) / table.sum()
-    )
+    assert factor == pytest.approx((table.sum() + table[2] * (full - 4.0)) / table.sum())
     steady = rev[rev["steady"]]
     np.testing.assert_allclose(
         steady["torque"], steady["region_torque"] * steady["length_factor"], rtol=1e-12
