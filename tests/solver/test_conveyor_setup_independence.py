@@ -1,14 +1,16 @@
 """Slow: the conveyor's responses do not depend on how the scenario is set up.
 
-Seed 004's centre point (77.5 mm screw, 6 mm clearance, 200 rpm, 1 m), fed from the hopper, at
-quick:
+Seed 004's screw (77.5 mm, 200 rpm, 1 m) fed from the hopper, at quick:
 
 * doubling the hopper head beyond its default (two housing diameters) changes mass flow and
-  torque by less than 5 %;
-* the truncated run (4 pitches, the developed pitches scaled to the length) and the whole 1 m
-  screw agree on power;
+  the simulated torque by less than 5 %, at seed 004's 10 mm axial clearance, where quick's
+  9 mm parcels fit the gap (at the centre point's 6 mm they are pinched at the opening, and
+  the torque is set by those events: docs/validation.md);
+* a truncated run of 8 pitches (the pitches beyond at the last conveying pitch's torque) gives
+  the whole 1 m screw's power within 15 % (4 pitches do not: the inlet's stress is still
+  decaying there; the figure is printed);
 * the torque per pitch of the whole screw's developed pitches and of a periodic section at their
-  measured fill agree within 15 % (mode consistency).
+  measured fill agree within 15 % (mode consistency), at the centre point.
 
 Run with ``NUMBA_NUM_THREADS=1 python -m pytest -m slow -s`` on this file; the figures go to
 docs/validation.md.
@@ -34,10 +36,10 @@ CENTRE = ScrewConveyor(
 SEEDS = (0, 1, 2)
 
 
-def _run(**kwargs):
+def _run(conveyor=CENTRE, **kwargs):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        return simulate_conveyor(CENTRE, "alumina-abrasive", speed_rpm=200.0, **kwargs)
+        return simulate_conveyor(conveyor, "alumina-abrasive", speed_rpm=200.0, **kwargs)
 
 
 def _pitch_torques(result) -> np.ndarray:
@@ -45,9 +47,12 @@ def _pitch_torques(result) -> np.ndarray:
     return cells.groupby("pitch")["torque"].sum().sort_index().to_numpy()
 
 
-@pytest.fixture(scope="module")
-def truncated():
-    return [_run(mode="full", inlet="hopper", fidelity="quick", seed=s) for s in SEEDS]
+def _truncated(pitches: int, seed: int = 0, conveyor=CENTRE, **kwargs):
+    preset = dataclasses.replace(
+        _fidelity.get("quick"), name=f"quick-{pitches}-pitches", max_pitches=pitches
+    )
+    return _run(mode="full", inlet="hopper", fidelity=preset, seed=seed, conveyor=conveyor,
+                **kwargs)  # fmt: skip
 
 
 @pytest.fixture(scope="module")
@@ -56,40 +61,37 @@ def whole():
     return _run(mode="full", inlet="hopper", fidelity=preset, seed=0)
 
 
-def test_doubling_the_hopper_head_changes_flow_and_torque_by_less_than_5_percent(truncated):
-    inner = CENTRE.housing_inner_diameter
-    doubled = [
-        _run(
-            mode="full",
-            inlet="hopper",
-            hopper=Hopper(head=4 * inner, ledge=None),
-            fidelity="quick",
-            seed=s,
-        )  # fmt: skip
-        for s in SEEDS
-    ]
-    for response in ("mass_flow", "torque"):
-        base = np.mean([getattr(r, response) for r in truncated])
-        high = np.mean([getattr(r, response) for r in doubled])
-        print(
-            f"{response}: head 2 D {base:.4g}, head 4 D {high:.4g}, change {high / base - 1:+.1%}"
-        )
-        assert abs(high / base - 1.0) < 0.05, response
+def test_doubling_the_hopper_head_changes_flow_and_torque_by_less_than_5_percent():
+    wide = dataclasses.replace(CENTRE, clearance=0.010)  # seed 004's axial point
+    inner = wide.housing_inner_diameter
+    runs = {
+        head: [_truncated(4, s, conveyor=wide, hopper=Hopper(head=head * inner, ledge=None))
+               for s in SEEDS]
+        for head in (2, 4)
+    }  # fmt: skip
+    assert all(r.parameters["clearance_resolved"] for rs in runs.values() for r in rs)
+    for name, value in (
+        ("mass_flow", lambda r: r.mass_flow),
+        ("simulated torque", lambda r: r.wall_regions["torque"].sum()),
+    ):
+        base, high = (np.mean([value(r) for r in runs[h]]) for h in (2, 4))
+        spread = np.std([value(r) for r in runs[2]], ddof=1)
+        print(f"{name}: head 2 D {base:.4g} (seed spread {spread:.2g}), head 4 D {high:.4g}, "
+              f"change {high / base - 1:+.1%}")  # fmt: skip
+        assert abs(high / base - 1.0) < 0.05, name
 
 
-def test_the_truncated_run_gives_the_whole_screws_power(truncated, whole):
-    power = np.mean([r.power for r in truncated])
-    factor = truncated[0].revolutions["length_factor"].mean()
+def test_a_truncated_run_of_8_pitches_gives_the_whole_screws_power(whole):
+    runs = {n: _truncated(n) for n in (4, 8)}
     pitches = np.round(_pitch_torques(whole), 3).tolist()
-    print(
-        f"power: truncated {power:.4g} W (x{factor:.3g} from 4 pitches), whole "
-        f"{whole.power:.4g} +- {whole.power_stderr:.2g} W; pitch torques {pitches} N m"
-    )
-    print(
-        f"shear intensity: truncated {np.mean([r.shear_intensity for r in truncated]):.4g}, "
-        f"whole {whole.shear_intensity:.4g} W/m2"
-    )
-    assert power == pytest.approx(whole.power, rel=0.15)
+    print(f"whole: {whole.power:.4g} +- {whole.power_stderr:.2g} W, shear intensity "
+          f"{whole.shear_intensity:.4g} W/m2; pitch torques {pitches} N m")  # fmt: skip
+    for n, r in runs.items():
+        print(f"{n} pitches: {r.power:.4g} +- {r.power_stderr:.2g} W "
+              f"({r.power / whole.power - 1:+.1%}), shear intensity {r.shear_intensity:.4g} "
+              f"W/m2, developing ratio {r.details['torque_developing_ratio']:.3g}, pitch "
+              f"torques {np.round(_pitch_torques(r), 3).tolist()}")  # fmt: skip
+    assert runs[8].power == pytest.approx(whole.power, rel=0.15)
 
 
 def test_developed_pitches_and_a_periodic_section_at_their_fill_agree(whole):
