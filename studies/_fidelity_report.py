@@ -82,10 +82,11 @@ def fidelity_section(
     )
     if selection is not None:
         chosen = ", ".join(str(i) for i in selection.design_indices)
+        matrix = "[low, 1, x]" if selection.delta == "linear" else "[low, 1]"
         doc.paragraph(
             f"High points: design index {chosen} (centre: {selection.centre_index}), "
             f"chosen from {selection.n_candidates} finished low points as the subset that is "
-            "D-optimal for the linear correction model [low, 1, x], on the low values of "
+            f"D-optimal for the {selection.delta} correction model {matrix}, on the low values of "
             f"{selection.response} (one subset for every response; the criterion sees a "
             f"response only through its low column): D-efficiency "
             f"{selection.d_efficiency:.4g}, log det(X'X) {selection.log_det:.4g}. The selection "
@@ -131,6 +132,7 @@ def _summaries(doc: HtmlDocument, spec: StudySpec, fid, units: dict) -> None:
             "rho upper": s.rho.upper,
             "delta": delta,
             "LOO RMSE": s.loo_rmse[s.delta],
+            "LOO RMSE constant": s.loo_rmse.get("constant"),
             "LOO RMSE linear": s.loo_rmse.get("linear"),
             "LOO RMSE gp": s.loo_rmse.get("gp"),
             "residual s": s.noise_std,
@@ -282,7 +284,12 @@ def corrected_response(doc: HtmlDocument, spec: StudySpec, cfit, units: dict) ->
         status_column="status",
     )
     unit = f" [{cfit.unit}]" if cfit.unit else ""
-    if model.delta_ == "linear":
+    if model.delta_ in ("constant", "linear"):
+        terms = (
+            "Constant is the constant delta"
+            if model.delta_ == "constant"
+            else "Constant and the factor terms are the linear delta"
+        )
         coefficients = model.coefficients(level=0.95).rename(
             index=lambda t: display_name(t, units.get(t)),
             columns={"coef": f"Coef{unit}", "se": f"SE Coef{unit}", "lower": "lower",
@@ -292,7 +299,7 @@ def corrected_response(doc: HtmlDocument, spec: StudySpec, cfit, units: dict) ->
             coefficients.rename_axis("term"),
             caption=f"Coefficients of the correction (coded units) with 95% Student-t "
             f"intervals on {_residual_df(model)} residual DF: rho (no unit) scales the {mf.low} "
-            "model; Constant and the factor terms are the linear delta",
+            f"model; {terms}",
         )
     else:
         rho = model.rho(level=0.95)

@@ -6,8 +6,8 @@ delta as the spec says). The corrected model drives the optimisation, the optimu
 prediction intervals and the confirmation.
 
 The corrected model is not one least-squares fit of polynomial terms, so it has no ANOVA
-F-table. Its evidence is what it estimates: rho and (for the linear delta) the delta
-coefficients with Student-t intervals, main effects with intervals, and the leave-one-out
+F-table. Its evidence is what it estimates: rho and (for the constant and linear deltas) the
+delta coefficients with Student-t intervals, main effects with intervals, and the leave-one-out
 residuals at the high points. Its verdict (`CorrectedVerdict`) reads two checks off them:
 
 - prediction: the leave-one-out R-sq(pred) = 1 - PRESS / SS about the mean of the high points,
@@ -161,14 +161,15 @@ def corrected_verdict(model, alpha: float) -> CorrectedVerdict:
             if excludes
             else f"{span} includes 0: the high level is not shown to follow the low one; the "
             "correction rests on delta and its few high points",
-            "rho's interval (Student-t on the residual DF for the linear delta, normal for the "
-            "GP) must exclude 0",
+            "rho's interval (Student-t on the residual DF for the constant and linear deltas, "
+            "normal for the GP) must exclude 0",
         )
     )
-    if model.delta_ == "linear":
+    df = model.rho(level=0.95).df
+    if df is not None:  # a least-squares delta (constant or linear): Student-t intervals
         from scipy import stats
 
-        df = int(model.rho(level=0.95).df)
+        df = int(df)
         q = float(stats.t.ppf(0.975, df))
         note = f"{n} high points, {df} residual DF: 95% intervals use t = {q:.3g}"
     else:

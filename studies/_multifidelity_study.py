@@ -4,8 +4,13 @@ A study with `[multifidelity]` runs every design point at the low preset first (
 "design", as any study). Once that stage has finished, the points to run again at the high
 preset are chosen by `surrogate.select_high_points`: the subset of the finished design points,
 centre included, that is D-optimal for the linear correction model ``high = rho * low + b0 +
-b . x`` on the coded design. That criterion sees the responses only through the one ``low``
-column, so one subset serves every response; it is chosen on the low values of
+b . x`` on the coded design, whatever `multifidelity.delta` says (`selection_delta`): that
+criterion also spreads the low values the constant delta and the GP's trend need, and it
+spreads the points over every factor, so the linear delta can be tried against the constant
+one. Only a constant delta with fewer high points than the linear delta needs (``k + 3``) is
+chosen on the constant delta's matrix ``[low, 1]``. The criterion sees the responses only
+through the one ``low`` column, so one subset serves every response; it is chosen on the low
+values of
 ``multifidelity.select_on`` (by default the first response), and the choice is recorded in the
 store (meta ``multifidelity.selection``) before any high point runs. A resumed study reuses the
 recorded subset, so an interrupted high stage runs only its missing points and never moves.
@@ -52,10 +57,13 @@ class HighSelection:
     response : str
         Response whose low values entered the D-criterion.
     log_det, d_efficiency : float
-        ``log det(X'X)`` and ``det(X'X)^(1/p) / n`` of ``X = [low, 1, x]`` on the subset
-        (`surrogate.HighPointSelection`).
+        ``log det(X'X)`` and ``det(X'X)^(1/p) / n`` of ``X = [low, 1, x]`` (linear) or
+        ``[low, 1]`` (constant) on the subset (`surrogate.HighPointSelection`).
     n_candidates : int
         Finished low design points the subset was chosen from.
+    delta : {"linear", "constant"}
+        Correction model whose matrix the criterion used (`selection_delta`; "linear" in
+        stores recorded before the constant delta existed).
     """
 
     design_indices: tuple[int, ...]
@@ -64,6 +72,7 @@ class HighSelection:
     log_det: float
     d_efficiency: float
     n_candidates: int
+    delta: str = "linear"
 
     def to_dict(self) -> dict:
         """Plain dict, JSON-ready."""
@@ -74,6 +83,7 @@ class HighSelection:
             "log_det": self.log_det,
             "d_efficiency": self.d_efficiency,
             "n_candidates": self.n_candidates,
+            "delta": self.delta,
         }
 
     @classmethod
@@ -86,7 +96,18 @@ class HighSelection:
             log_det=float(data["log_det"]),
             d_efficiency=float(data["d_efficiency"]),
             n_candidates=int(data["n_candidates"]),
+            delta=str(data.get("delta", "linear")),
         )
+
+
+def selection_delta(n_points: int, n_factors: int) -> str:
+    """The correction model the high points are chosen D-optimal for: the linear delta
+    whenever `n_points` can fit it, whatever `multifidelity.delta` is (see the module
+    docstring), else the constant delta (only a constant `multifidelity.delta` accepts fewer
+    than ``n_factors + 3`` points)."""
+    from surrogate import min_high_points
+
+    return "linear" if n_points >= min_high_points("linear", n_factors) else "constant"
 
 
 def high_spec(spec: StudySpec) -> StudySpec:
@@ -188,7 +209,8 @@ def select_high(spec: StudySpec, plan: StudyPlan, low: pd.DataFrame) -> HighSele
         )
     values = done[response].to_numpy(dtype=float)
     try:
-        chosen = surrogate.select_high_points(coded, values, n, seed=spec.seed)
+        target = selection_delta(n, len(names))
+        chosen = surrogate.select_high_points(coded, values, n, delta=target, seed=spec.seed)
     except ValueError as exc:
         raise ValueError(f"high points: {exc}") from None
     return HighSelection(
@@ -198,6 +220,7 @@ def select_high(spec: StudySpec, plan: StudyPlan, low: pd.DataFrame) -> HighSele
         log_det=chosen.log_det,
         d_efficiency=chosen.d_efficiency,
         n_candidates=chosen.n_candidates,
+        delta=chosen.delta,
     )
 
 

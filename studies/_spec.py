@@ -22,7 +22,7 @@ response gets a correction model high ~ rho * low + delta(x) (`surrogate.MultiFi
     low = "quick"            # every design point
     high = "fine"            # finer on the ladder smoke < quick < fine < paper
     high_points = "auto"     # or an integer; "auto" = the fewest the delta accepts
-    delta = "auto"           # "linear", "gp" or "auto" (by leave-one-out error)
+    delta = "auto"           # "constant", "linear", "gp" or "auto" (by leave-one-out error)
     select_on = "power"      # optional: the response whose low values choose the subset
 
 The study's `fidelity` key is then not allowed (the levels say it), and
@@ -87,7 +87,7 @@ GOAL_KINDS = ("max", "min", "target", "range")
 #: inlets of a full-mode study (solver.simulate_conveyor's `inlet`; "fed" needs a feed rate)
 INLETS = ("hopper", "flooded")
 #: correction models of a multi-fidelity study (surrogate.MultiFidelity's `delta`)
-DELTAS = ("linear", "gp", "auto")
+DELTAS = ("constant", "linear", "gp", "auto")
 
 _TOP_KEYS = {
     "name",
@@ -169,8 +169,9 @@ class MultiFidelitySpec:
         Presets of the ladder (`FIDELITIES`), `high` finer than `low`.
     high_points : int or "auto"
         Design points that also run at `high`; "auto" is the fewest `delta` accepts
-        (`surrogate.min_high_points`).
-    delta : {"linear", "gp", "auto"}
+        (`surrogate.min_high_points`: 3 for "constant", k + 3 for "linear" and "auto", k + 5
+        for "gp").
+    delta : {"constant", "linear", "gp", "auto"}
         Correction model of every response.
     select_on : str
         Response whose low values choose the D-optimal high points (one subset for all
@@ -649,6 +650,8 @@ def _multifidelity(table, responses: tuple[ResponseSpec, ...], n_factors: int) -
             f"multifidelity.select_on must be one of the [responses] ({', '.join(names)}), "
             f"got {select_on!r}"
         )
+    # a constant delta needs only low values that vary over the high points ([low, 1]), which a
+    # linear low model has; "auto" fits the linear delta too, which a linear low model defeats
     if delta in ("linear", "auto"):
         for r in responses:
             if r.surrogate == "linear":
@@ -656,7 +659,7 @@ def _multifidelity(table, responses: tuple[ResponseSpec, ...], n_factors: int) -
                     f"responses.{r.name}.surrogate must have curvature (interaction, quadratic, "
                     f"cubic, gp, rbf) for multifidelity.delta = {delta!r}: rho is not "
                     "identifiable from a linear delta on a low model that is linear in the "
-                    "factors; got 'linear' (or set multifidelity.delta = 'gp')"
+                    "factors; got 'linear' (or set multifidelity.delta = 'constant' or 'gp')"
                 )
     return MultiFidelitySpec(
         low=low, high=high, high_points=high_points, delta=delta, select_on=select_on

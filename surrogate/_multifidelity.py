@@ -3,11 +3,15 @@
 The model follows the autoregressive structure of Kennedy & O'Hagan (2000) and co-kriging:
 the expensive (high) level is a scaled copy of the cheap (low) one plus a discrepancy. Here the
 low level is a fitted surrogate (a `ResponseSurface` or anything with ``predict``) evaluated at
-the high points; the discrepancy ``delta`` is either
+the high points; the discrepancy ``delta`` is one of
 
+* ``"constant"``: ``delta(x) = b0``, with ``rho`` and ``b0`` estimated jointly by ordinary least
+  squares on ``[low(x), 1]``; intervals are Student-t from the OLS covariance. Two coefficients
+  whatever the number of factors: the model for few high points, when the levels correlate
+  and differ by a scale and an offset;
 * ``"linear"``: ``delta(x) = b0 + sum_j b_j x_j`` in coded factors, with ``rho`` and ``b``
-  estimated jointly by ordinary least squares on ``[low(x), 1, x]``; intervals are Student-t
-  from the OLS covariance; or
+  estimated jointly by ordinary least squares on ``[low(x), 1, x]``; intervals as for the
+  constant delta (the two are one least-squares class, with or without the factor columns); or
 * ``"gp"``: ``delta(x) = b0 + GP(0, k)`` with ``k = C * Matern(l) + white noise`` (a
   scikit-learn GaussianProcessRegressor, one length scale over the unit-scaled factors).
   ``rho`` and ``b0`` are estimated jointly with the kernel: for each kernel, they are the
@@ -15,9 +19,13 @@ the high points; the discrepancy ``delta`` is either
   likelihood. Intervals are normal, from the universal-kriging variance, which includes the
   uncertainty of ``rho`` and ``b0`` but not that of the kernel hyperparameters.
 
-``"auto"`` fits the linear delta, and the GP as well when there are enough high points, and
-keeps the one with the smaller leave-one-out root-mean-square error. The low model is taken as
-given: intervals do not include the low model's own uncertainty.
+``"auto"`` fits every candidate the high points allow -- the constant delta, the linear delta
+(``n >= k + 3``, which "auto" itself requires, so that it always has a choice) and the GP
+(``n >= k + 5``) -- and keeps the one with the smallest leave-one-out root-mean-square error.
+A candidate with a point it cannot leave out (leverage 1, an undefined residual) ranks behind
+every candidate that leaves out all points, as its RMSE is then over fewer points; among
+equal RMSEs the simpler delta (constant, linear, GP in that order) is kept. The low model is
+taken as given: intervals do not include the low model's own uncertainty.
 
 The high points must be points of the low design (nested designs, as co-kriging needs): the
 correction is learnt where both levels ran.
@@ -44,8 +52,12 @@ from ._response_surface import (
 )
 from ._results import Prediction, _plain
 
-Delta = Literal["linear", "gp", "auto"]
-DELTAS = ("linear", "gp", "auto")
+Delta = Literal["constant", "linear", "gp", "auto"]
+DELTAS = ("constant", "linear", "gp", "auto")
+#: The least-squares deltas: whether each has the coded factor columns (`_LeastSquaresDelta`).
+OLS_SLOPES = {"constant": False, "linear": True}
+#: The candidates "auto" considers, simplest first (the order that breaks ties).
+AUTO_CANDIDATES = ("constant", "linear", "gp")
 KERNELS = ("matern", "rbf")
 
 # A high point is a low design point when every coded coordinate agrees within this. Designs are
@@ -53,15 +65,19 @@ KERNELS = ("matern", "rbf")
 # room for unit conversion round-off and is far below any real spacing of design points (>= 0.1).
 SHARED_POINT_ATOL = 1e-6
 
-# The GP delta estimates a signal variance, a length scale and a noise variance on top of rho and
-# the constant: it needs two points more than the linear delta's minimum (k + 3, one residual
-# degree of freedom beyond the k + 2 coefficients) before its likelihood says anything.
+# The least-squares deltas need one residual degree of freedom beyond their coefficients for a
+# Student-t interval: the constant delta's 2 (rho, b0) + 1 = 3 points, the linear delta's k + 2
+# + 1 = k + 3. The GP delta estimates a signal variance, a length scale and a noise variance on
+# top of rho and the constant: it needs two points more than the linear delta's minimum before
+# its likelihood says anything.
+RESIDUAL_DF_MIN = 1
 GP_EXTRA_POINTS = 2
 
-# The columns [low, 1, x] (each scaled to unit norm) are collinear when their smallest singular
-# value is below this fraction of the largest: rho is then not identifiable from a linear delta
-# (a low model that is itself linear in the factors). 1e-8 is far above round-off (~1e-15) and
-# far below any genuine separation of a curved low model.
+# The columns [low, 1, x] or [low, 1] (each scaled to unit norm) are collinear when their
+# smallest singular value is below this fraction of the largest: rho is then not identifiable
+# (a low model that is itself linear in the factors, for the linear delta; a low model constant
+# over the high points, for the constant delta). 1e-8 is far above round-off (~1e-15) and far
+# below any genuine separation of a curved low model.
 COLLINEARITY_RTOL = 1e-8
 
 # A leverage within this of 1 makes the point's leave-one-out residual undefined (NaN).
@@ -86,16 +102,21 @@ def min_high_points(delta: Delta, n_factors: int) -> int:
 
     Parameters
     ----------
-    delta : {"linear", "gp", "auto"}
-        ``"linear"`` and ``"auto"``: ``n_factors + 3`` (the ``n_factors + 2`` coefficients of
-        ``[rho, b0, b]`` plus one residual degree of freedom for the intervals). ``"gp"``: two
-        more (the kernel's variance, length scale and noise).
+    delta : {"constant", "linear", "gp", "auto"}
+        ``"constant"``: 3 (the two coefficients ``rho, b0`` plus one residual degree of freedom
+        for the intervals), whatever the number of factors. ``"linear"`` and ``"auto"``:
+        ``n_factors + 3`` (the ``n_factors + 2`` coefficients of ``[rho, b0, b]`` plus one
+        residual degree of freedom); "auto" asks for the linear delta's minimum so that it
+        always chooses between at least the constant and the linear delta. ``"gp"``: two more
+        than the linear delta (the kernel's variance, length scale and noise).
     n_factors : int
         Number of factors.
     """
     if delta not in DELTAS:
         raise ValueError(f"delta must be one of {DELTAS}, got {delta!r}")
-    linear = int(n_factors) + 3
+    if delta == "constant":
+        return 2 + RESIDUAL_DF_MIN
+    linear = int(n_factors) + 2 + RESIDUAL_DF_MIN
     return linear + GP_EXTRA_POINTS if delta == "gp" else linear
 
 
@@ -141,7 +162,7 @@ class LeaveOneOut:
 
     Attributes
     ----------
-    delta : {"linear", "gp"}
+    delta : {"constant", "linear", "gp"}
         Which correction model.
     observed, predicted : (n,) float, response units
         High observations and their prediction with that point left out.
@@ -175,9 +196,9 @@ class MultiFidelitySummary:
     Attributes
     ----------
     response : str
-    delta : {"linear", "gp"}
+    delta : {"constant", "linear", "gp"}
         The correction model used.
-    delta_requested : {"linear", "gp", "auto"}
+    delta_requested : {"constant", "linear", "gp", "auto"}
     n_high, n_low : int
         High points and low design points.
     rho : Estimate
@@ -233,12 +254,15 @@ class HighPointSelection:
     centre_index : int
         The centre point's row (always selected).
     log_det : float
-        ``log det(X'X)`` of the correction-model matrix ``X = [low, 1, x]`` on the selected
-        rows, with the low column standardised over all candidates.
+        ``log det(X'X)`` of the correction-model matrix (``X = [low, 1, x]`` for the linear
+        delta, ``[low, 1]`` for the constant one) on the selected rows, with the low column
+        standardised over all candidates.
     d_efficiency : float
-        ``det(X'X)^(1/p) / m`` on the same matrix (p = k + 2 columns).
+        ``det(X'X)^(1/p) / m`` on the same matrix (p = k + 2 or 2 columns).
     n_candidates : int
         Rows of the candidate design.
+    delta : {"linear", "constant"}
+        The correction model whose matrix the criterion used.
     """
 
     indices: np.ndarray
@@ -246,6 +270,7 @@ class HighPointSelection:
     log_det: float
     d_efficiency: float
     n_candidates: int
+    delta: str = "linear"
 
     def to_dict(self) -> dict:
         """Plain dict, JSON-ready."""
@@ -257,22 +282,31 @@ class HighPointSelection:
 
 
 # ---------------------------------------------------------------------------------- deltas
-class _LinearDelta:
-    """OLS on [low, 1, coded]; coefficient order rho, b0, b_1..b_k."""
+class _LeastSquaresDelta:
+    """OLS on [low, 1, coded] (``slopes``: the linear delta) or [low, 1] (the constant delta);
+    coefficient order rho, b0, then b_1..b_k for the linear delta."""
 
-    kind = "linear"
-
-    def __init__(self, low: np.ndarray, coded: np.ndarray, y: np.ndarray, names):
-        X = _linear_matrix(low, coded)
+    def __init__(self, low: np.ndarray, coded: np.ndarray, y: np.ndarray, names, *, slopes: bool):
+        self.slopes = slopes
+        self.kind = "linear" if slopes else "constant"
+        X = self.matrix(low, coded)
         n, p = X.shape
-        scaled = X / np.linalg.norm(X, axis=0)
-        sv = np.linalg.svd(scaled, compute_uv=False)
+        norms = np.linalg.norm(X, axis=0)
+        sv = np.linalg.svd(X / np.where(norms > 0, norms, 1.0), compute_uv=False)
         if sv[-1] < COLLINEARITY_RTOL * sv[0]:
+            ratio = sv[-1] / sv[0]
+            if slopes:
+                raise ValueError(
+                    "low predictions must not be a linear function of the factors at the high "
+                    f"points (columns [low, 1, {', '.join(names)}] are collinear, smallest "
+                    f"singular value ratio {ratio:.2g}): rho is then not identifiable from a "
+                    "linear delta; use a low model with curvature (e.g. 'quadratic'), "
+                    "delta='constant' or delta='gp'"
+                )
             raise ValueError(
-                "low predictions must not be a linear function of the factors at the high "
-                f"points (columns [low, 1, {', '.join(names)}] are collinear, smallest singular "
-                f"value ratio {sv[-1] / sv[0]:.2g}): rho is then not identifiable from a linear "
-                "delta; use a low model with curvature (e.g. 'quadratic') or delta='gp'"
+                "low predictions must vary over the high points (columns [low, 1] are "
+                f"collinear, smallest singular value ratio {ratio:.2g}): rho is then not "
+                "identifiable from a constant delta"
             )
         xtx_inv = np.linalg.inv(X.T @ X)
         beta = xtx_inv @ X.T @ y
@@ -297,16 +331,19 @@ class _LinearDelta:
     def quantile(self, level: float) -> float:
         return float(stats.t.ppf(0.5 + level / 2.0, self.df))
 
+    def matrix(self, low: np.ndarray, coded: np.ndarray) -> np.ndarray:
+        return _delta_matrix(low, coded, slopes=self.slopes)
+
     def mean_cov(self, low: np.ndarray, coded: np.ndarray, full: bool):
         """Mean (m,) and covariance of the mean, (m, m) when `full` else its diagonal (m,)."""
-        R = _linear_matrix(low, coded)
+        R = self.matrix(low, coded)
         mean = R @ self.beta
         if full:
             return mean, R @ self.cov @ R.T
         return mean, np.einsum("ij,jk,ik->i", R, self.cov, R)
 
     def delta(self, low, coded):
-        return _linear_matrix(low, coded)[:, 1:] @ self.beta[1:]
+        return self.matrix(low, coded)[:, 1:] @ self.beta[1:]
 
     def loo(self) -> np.ndarray:
         """Closed-form deleted residuals e_i / (1 - h_ii)."""
@@ -316,8 +353,10 @@ class _LinearDelta:
         return out
 
 
-def _linear_matrix(low: np.ndarray, coded: np.ndarray) -> np.ndarray:
-    return np.column_stack([low, np.ones(len(low)), coded])
+def _delta_matrix(low: np.ndarray, coded: np.ndarray, *, slopes: bool) -> np.ndarray:
+    """[low, 1, coded] for the linear delta, [low, 1] for the constant one."""
+    columns = [low, np.ones(len(low))]
+    return np.column_stack([*columns, coded] if slopes else columns)
 
 
 def _profile_regressor(trend: np.ndarray, **options):
@@ -487,6 +526,13 @@ def _low_values(low, frame: pd.DataFrame, what: str) -> np.ndarray:
     return arr
 
 
+def _loo_rank(loo: LeaveOneOut) -> tuple[int, float]:
+    """Sort key of the "auto" choice: points not left out (fewest first), then the RMSE
+    (undefined last); `min` keeps the first candidate, the simplest, among equal keys."""
+    undefined = int(np.sum(~np.isfinite(loo.residuals)))
+    return undefined, loo.rmse if math.isfinite(loo.rmse) else math.inf
+
+
 def _rmse(residuals: np.ndarray) -> float:
     finite = residuals[np.isfinite(residuals)]
     return float(np.sqrt(np.mean(finite**2))) if len(finite) else float("nan")
@@ -503,10 +549,11 @@ class MultiFidelity:
 
     Parameters
     ----------
-    delta : {"auto", "linear", "gp"}
-        Discrepancy model: linear in the coded factors, a Gaussian process, or whichever of the
-        two has the smaller leave-one-out RMSE (the GP is tried only with at least
-        ``min_high_points("gp", k)`` high points).
+    delta : {"auto", "constant", "linear", "gp"}
+        Discrepancy model: a constant, linear in the coded factors, a Gaussian process, or
+        ("auto") whichever candidate has the smallest leave-one-out RMSE: the constant and the
+        linear delta, and the GP with at least ``min_high_points("gp", k)`` high points (the
+        rule in the module docstring).
     kernel : {"matern", "rbf"}
         GP correlation family.
     nu : float
@@ -518,7 +565,7 @@ class MultiFidelity:
 
     Attributes
     ----------
-    delta_ : {"linear", "gp"}
+    delta_ : {"constant", "linear", "gp"}
         The correction model used.
     rho_, rho_std_ : float
         Scale factor on the low model and its standard error.
@@ -588,7 +635,8 @@ class MultiFidelity:
         ValueError
             Unknown options; missing or non-finite columns; high points that are not low
             design points; fewer high points than ``min_high_points(delta, k)``; a low model
-            that is linear in the factors at the high points (for the linear delta).
+            that is linear in the factors at the high points (for the linear delta) or constant
+            over them (for the constant delta).
         """
         if self.delta not in DELTAS:
             raise ValueError(f"delta must be one of {DELTAS}, got {self.delta!r}")
@@ -644,29 +692,33 @@ class MultiFidelity:
             )
 
         low_at_high = _low_values(low, pd.DataFrame(natural, columns=names), "high points")
+        if self.delta == "auto":
+            kinds = [d for d in AUTO_CANDIDATES if n >= min_high_points(d, k)]
+        else:
+            kinds = [self.delta]
         fits: dict[str, object] = {}
-        if self.delta in ("linear", "auto"):
-            fits["linear"] = _LinearDelta(low_at_high, coded, y, names)
-        if self.delta == "gp" or (self.delta == "auto" and n >= min_high_points("gp", k)):
-            fits["gp"] = _GPDelta(
-                low_at_high,
-                coded,
-                y,
-                kernel=self.kernel,
-                nu=self.nu,
-                n_restarts=self.n_restarts,
-                seed=self.seed,
-            )
+        for kind in kinds:
+            if kind == "gp":
+                fits[kind] = _GPDelta(
+                    low_at_high,
+                    coded,
+                    y,
+                    kernel=self.kernel,
+                    nu=self.nu,
+                    n_restarts=self.n_restarts,
+                    seed=self.seed,
+                )
+            else:
+                fits[kind] = _LeastSquaresDelta(
+                    low_at_high, coded, y, names, slopes=OLS_SLOPES[kind]
+                )
         candidates = {}
         for kind, fit in fits.items():
             res = fit.loo()
             candidates[kind] = LeaveOneOut(
                 delta=kind, observed=y, predicted=y - res, residuals=res, rmse=_rmse(res)
             )
-        if len(fits) == 1:
-            chosen = next(iter(fits))
-        else:  # the GP only when it predicts left-out points better
-            chosen = "gp" if candidates["gp"].rmse < candidates["linear"].rmse else "linear"
+        chosen = min(candidates, key=lambda kind: _loo_rank(candidates[kind]))
 
         # low observations at the high points, for the low-vs-high comparison
         low_obs = None
@@ -723,7 +775,8 @@ class MultiFidelity:
         -------
         Prediction
             ``mean`` (m,) in response units; ``std``, ``lower``, ``upper`` (m,) for the
-            interval asked for (Student-t for the linear delta, normal for the GP).
+            interval asked for (Student-t for the constant and linear deltas, normal for the
+            GP).
         """
         self._check_fitted()
         if interval not in INTERVALS:
@@ -759,7 +812,8 @@ class MultiFidelity:
         )  # fmt: skip
 
     def rho(self, level: float = 0.95) -> Estimate:
-        """rho with its interval (Student-t, OLS df, for the linear delta; normal for the GP)."""
+        """rho with its interval (Student-t on the OLS residual df for the constant and linear
+        deltas; normal for the GP)."""
         self._check_fitted()
         if not 0.0 < level < 1.0:
             raise ValueError(f"level must be in (0, 1), got {level}")
@@ -780,13 +834,14 @@ class MultiFidelity:
         return self.loo_
 
     def coefficients(self, level: float = 0.95) -> pd.DataFrame:
-        """Coefficients of the linear delta with standard errors and intervals.
+        """Coefficients of a least-squares (constant or linear) delta with standard errors and
+        intervals.
 
         Returns
         -------
         pandas.DataFrame
-            Indexed by ``rho``, ``Constant`` and the factor names; columns ``coef``, ``se``,
-            ``lower``, ``upper`` (Student-t, residual df). Coded units.
+            Indexed by ``rho``, ``Constant`` and (linear delta) the factor names; columns
+            ``coef``, ``se``, ``lower``, ``upper`` (Student-t, residual df). Coded units.
 
         Raises
         ------
@@ -794,14 +849,17 @@ class MultiFidelity:
             If the model uses the GP delta (its delta has no coefficients).
         """
         self._check_fitted()
-        if self.delta_ != "linear":
-            raise ValueError(f"coefficients need delta_ == 'linear', got {self.delta_!r}")
+        if self.delta_ not in OLS_SLOPES:
+            raise ValueError(
+                f"coefficients need delta_ in {tuple(OLS_SLOPES)}, got {self.delta_!r}"
+            )
         se = np.sqrt(np.diag(self._fit.cov))
         q = self._fit.quantile(level)
         b = self._fit.beta
+        slopes = self.factor_names_ if self._fit.slopes else []
         return pd.DataFrame(
             {"coef": b, "se": se, "lower": b - q * se, "upper": b + q * se},
-            index=["rho", "Constant", *self.factor_names_],
+            index=["rho", "Constant", *slopes],
         )
 
     def main_effects(self, level: float = 0.95) -> pd.DataFrame:
@@ -915,13 +973,28 @@ class MultiFidelity:
 
 # ---------------------------------------------------------------------------------- selection
 def select_high_points(
-    coded, low, n_points: int, *, seed: int = 0, n_starts: int = D_OPTIMAL_STARTS
+    coded,
+    low,
+    n_points: int,
+    *,
+    delta: str = "linear",
+    seed: int = 0,
+    n_starts: int = D_OPTIMAL_STARTS,
 ) -> HighPointSelection:
     """D-optimal subset of design points to run at the high level, centre point included.
 
-    Maximises ``det(X'X)`` of the linear correction model's matrix ``X = [low, 1, x]`` over
-    subsets of `n_points` distinct rows that contain the centre point, by a Fedorov-style
-    exchange (best single swap until none improves) from `n_starts` random subsets.
+    Maximises ``det(X'X)`` of a correction model's matrix -- ``X = [low, 1, x]`` for the linear
+    delta, ``[low, 1]`` for the constant one -- over subsets of `n_points` distinct rows that
+    contain the centre point, by a Fedorov-style exchange (best single swap until none
+    improves) from `n_starts` random subsets.
+
+    The linear delta's criterion is the one to use whenever `n_points` allows it, for every
+    delta: its matrix holds the constant delta's (and the GP's trend) ``[low, 1]``, so it
+    still spreads the low values that rho is estimated from, and it also spreads the points
+    over every factor, so that the high points can show a linear discrepancy a constant delta
+    misses. The constant delta's criterion alone only spreads the low values (the subset with
+    the extreme low values) and may bunch the points in a corner of the design; it is for
+    fewer points than the linear delta needs.
 
     Parameters
     ----------
@@ -930,7 +1003,9 @@ def select_high_points(
     low : (N,) float
         Low-level response (predicted or observed) at each candidate.
     n_points : int
-        Points to select: ``min_high_points("linear", k) <= n_points <= N``.
+        Points to select: ``min_high_points(delta, k) <= n_points <= N``.
+    delta : {"linear", "constant"}
+        Correction model whose matrix the criterion uses.
     seed : int
         Seed of the random starts; the result is deterministic given it.
     n_starts : int
@@ -944,8 +1019,8 @@ def select_high_points(
     Raises
     ------
     ValueError
-        Shapes that do not match, non-finite values, no centre point, `n_points` outside its
-        range, or candidates that cannot give a nonsingular X'X.
+        Shapes that do not match, non-finite values, no centre point, an unknown `delta`,
+        `n_points` outside its range, or candidates that cannot give a nonsingular X'X.
     """
     X = np.asarray(coded.to_numpy() if isinstance(coded, pd.DataFrame) else coded, dtype=float)
     if X.ndim != 2:
@@ -958,10 +1033,12 @@ def select_high_points(
         raise ValueError("coded and low must be finite, got NaN or inf")
     if not isinstance(n_starts, (int, np.integer)) or n_starts < 1:
         raise ValueError(f"n_starts must be an integer >= 1, got {n_starts!r}")
-    need = min_high_points("linear", k)
+    if delta not in OLS_SLOPES:
+        raise ValueError(f"delta must be one of {tuple(OLS_SLOPES)}, got {delta!r}")
+    need = min_high_points(delta, k)
     if not isinstance(n_points, (int, np.integer)) or not need <= n_points <= N:
         raise ValueError(
-            f"n_points must be an integer in [{need}, {N}] for the linear correction model "
+            f"n_points must be an integer in [{need}, {N}] for the {delta} correction model "
             f"with {k} factors and {N} candidates, got {n_points!r}"
         )
     centres = np.flatnonzero(np.all(np.abs(X) <= SHARED_POINT_ATOL, axis=1))
@@ -970,7 +1047,7 @@ def select_high_points(
     centre = int(centres[0])
     std = float(np.std(y))
     z = (y - y.mean()) / (std if std > 0 else 1.0)
-    M = _linear_matrix(z, X)
+    M = _delta_matrix(z, X, slopes=OLS_SLOPES[delta])
 
     def logdet(idx) -> float:
         sub = M[idx]
@@ -1005,9 +1082,10 @@ def select_high_points(
             best_idx, best_val = key, cur
     if not np.isfinite(best_val):
         raise ValueError(
-            f"coded and low must give a nonsingular correction-model matrix [low, 1, x] on "
-            f"{n_points} points, got a singular one on every subset tried; is low linear in "
-            "the factors?"
+            f"coded and low must give a nonsingular correction-model matrix "
+            f"{'[low, 1, x]' if OLS_SLOPES[delta] else '[low, 1]'} on {n_points} points, got a "
+            "singular one on every subset tried; is low "
+            f"{'linear in the factors' if OLS_SLOPES[delta] else 'constant'}?"
         )
     p = M.shape[1]
     return HighPointSelection(
@@ -1016,4 +1094,5 @@ def select_high_points(
         log_det=float(best_val),
         d_efficiency=float(math.exp(best_val / p) / n_points),
         n_candidates=N,
+        delta=delta,
     )

@@ -33,8 +33,9 @@ def test_a_multifidelity_table_sets_both_levels_and_the_low_one_runs_the_design(
     assert spec.fidelity == "smoke"
     plan = plan_study(spec)
     assert {plan.inputs[p.key]["fidelity"] for p in plan.points} == {"smoke"}
-    # "auto" is the fewest the delta accepts: k + 3 for linear and auto, k + 5 for the GP
-    for delta, n in (("linear", 5), ("auto", 5), ("gp", 7)):
+    # "auto" is the fewest the delta accepts: 3 for the constant delta whatever k, k + 3 for
+    # linear and auto, k + 5 for the GP
+    for delta, n in (("constant", 3), ("linear", 5), ("auto", 5), ("gp", 7)):
         table = _table(low="smoke", high="quick", high_points="auto", delta=delta)
         assert parse_spec(BASE + table).multifidelity.n_high(2) == n
 
@@ -81,12 +82,17 @@ def test_the_bundled_seed_004_study_runs_quick_and_eight_fine_points():
             "factors), got 6",
         ),
         (
+            {**GOOD, "high_points": 2, "delta": "constant"},
+            "multifidelity.high_points must be >= 3 (the fewest delta = 'constant' accepts "
+            "with 2 factors), got 2",
+        ),
+        (
             {**GOOD, "high_points": "most"},
             'multifidelity.high_points must be "auto" or an integer, got \'most\'',
         ),
         (
             {**GOOD, "delta": "spline"},
-            "multifidelity.delta must be one of linear, gp, auto, got 'spline'",
+            "multifidelity.delta must be one of constant, linear, gp, auto, got 'spline'",
         ),
         (
             {**GOOD, "select_on": "power"},
@@ -103,7 +109,8 @@ def test_the_bundled_seed_004_study_runs_quick_and_eight_fine_points():
         ),
     ],
     ids=["high-equals-low", "high-coarser", "unknown-preset", "too-few", "too-few-for-gp",
-         "not-a-number", "unknown-delta", "unknown-response", "no-high", "unknown-key"],
+         "too-few-for-constant", "not-a-number", "unknown-delta", "unknown-response", "no-high",
+         "unknown-key"],
 )  # fmt: skip
 def test_a_bad_table_is_refused_naming_field_rule_and_value(entries, message):
     with pytest.raises(SpecError) as caught:
@@ -126,8 +133,9 @@ def test_a_linear_low_model_is_refused_for_a_linear_delta():
     rule = r"^responses\.mass_flow_tph\.surrogate must have curvature .* for multifidelity\."
     with pytest.raises(SpecError, match=rule + r"delta = 'auto'.*got 'linear'"):
         parse_spec(text + _table(low="smoke", high="quick", delta="auto"))
-    # the GP delta does not need it
-    assert parse_spec(text + _table(low="smoke", high="quick", delta="gp")).multifidelity
+    # the GP and the constant delta do not need it ([low, 1] only needs low values that vary)
+    for delta in ("gp", "constant"):
+        assert parse_spec(text + _table(low="smoke", high="quick", delta=delta)).multifidelity
 
 
 @pytest.fixture()

@@ -374,3 +374,37 @@ def test_no_high_point_runs_when_the_low_centre_failed(tmp_path, monkeypatch):
     assert {t["fidelity"] for t in pool.submitted} == {LOW}
     with RunStore(tmp_path, readonly=True) as store:
         assert store.meta(SELECTION_META) is None and not len(store.points_frame("high"))
+
+
+# -- a constant delta ----------------------------------------------------------------------
+CONSTANT_SPEC = BASE + MULTIFIDELITY.replace(f"high_points = {N_HIGH}", 'high_points = "auto"'
+                                             ).replace('"linear"', '"constant"')  # fmt: skip
+
+
+def test_a_constant_delta_study_runs_three_high_points_chosen_for_the_constant_delta(tmp_path):
+    from studies._multifidelity_study import HighSelection
+
+    spec = parse_spec(CONSTANT_SPEC)
+    assert spec.multifidelity.n_high(2) == 3  # 3 < k + 3: the linear criterion is singular
+    outcome = run_study(spec, tmp_path, InlinePool(), evaluate=two_level_point, progress=False)
+    with RunStore(tmp_path, readonly=True) as store:
+        design, high = store.points_frame("design"), store.points_frame("high")
+        selection = json.loads(store.meta(SELECTION_META))
+    chosen = surrogate.select_high_points(
+        _coded_frame(design), design["mass_flow_tph"].to_numpy(), 3, delta="constant", seed=0
+    )
+    assert selection["delta"] == "constant"
+    assert selection["design_indices"] == design["design_index"].to_numpy()[chosen.indices].tolist()
+    assert high["design_index"].tolist() == selection["design_indices"]
+    for name in TRUTH:
+        cfit = outcome.analysis.fidelity.corrected[name]
+        assert cfit.model.delta_ == "constant"
+        assert cfit.model.coefficients().index.tolist() == ["rho", "Constant"]
+        note = next(c for c in cfit.verdict.checks if c.name == "degrees of freedom")
+        assert note.statement.startswith("3 high points, 1 residual DF: 95% intervals use t = 12.7")
+    page = (tmp_path / "report.html").read_text()
+    assert "D-optimal for the constant correction model [low, 1]" in page
+    assert "Constant is the constant delta" in page and "LOO RMSE constant" in page
+    # a selection recorded before the constant delta existed was chosen for the linear one
+    old = {k: v for k, v in selection.items() if k != "delta"}
+    assert HighSelection.from_dict(old).delta == "linear"

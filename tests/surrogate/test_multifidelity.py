@@ -201,6 +201,147 @@ def test_predict_returns_the_package_prediction_type():
     np.testing.assert_allclose(pi.upper - pi.mean, tq * pi.std)
 
 
+# --------------------------------------------------------------------------- constant delta
+RHO_C, B0_C = 0.8, 1.5  # high = 0.8 low + 1.5: a scale and an offset, no slope in the factors
+
+
+def _constant_high(coded, rng, sigma, slopes=(0.0, 0.0)):
+    frame = _natural(coded)
+    delta = B0_C + coded @ np.asarray(slopes, dtype=float)
+    frame["y"] = RHO_C * f_low(coded) + delta + rng.normal(0.0, sigma, len(coded))
+    return frame
+
+
+def test_constant_rho_b0_and_prediction_intervals_have_nominal_coverage():
+    # 5 high points, D-optimal for the constant delta: 3 residual DF. A normal quantile in
+    # place of Student-t would cover about 86 % (P(|t_3| < 1.96)), below the 88 % floor.
+    rng = np.random.default_rng(2025)
+    sel = select_high_points(CCD2, f_low(CCD2), 5, delta="constant", seed=0)
+    assert sel.delta == "constant"
+    coded = CCD2[sel.indices]
+    new = np.array([[0.5, -0.5]])
+    draws, level, sigma = 200, 0.95, 0.3
+    hits = {"rho": 0, "Constant": 0, "new_obs": 0}
+    normal_hits, rhos = 0, []
+    for _ in range(draws):
+        mf = MultiFidelity("constant").fit(
+            TrueLow(), _constant_high(coded, rng, sigma), "y", FACTORS, low_points=_natural(CCD2)
+        )
+        assert mf.delta_ == "constant" and mf.candidates_.keys() == {"constant"}
+        est = mf.rho(level)
+        assert est.df == len(coded) - 2
+        rhos.append(est.value)
+        hits["rho"] += est.lower < RHO_C < est.upper
+        normal_hits += abs(est.value - RHO_C) < stats.norm.ppf(0.975) * est.std
+        table = mf.coefficients(level)
+        assert table.index.tolist() == ["rho", "Constant"]
+        hits["Constant"] += table.loc["Constant", "lower"] < B0_C < table.loc["Constant", "upper"]
+        pred = mf.predict(_natural(new), interval="prediction", level=level)
+        y_new = RHO_C * f_low(new)[0] + B0_C + rng.normal(0.0, sigma)
+        hits["new_obs"] += pred.lower[0] < y_new < pred.upper[0]
+    # measured: rho 95.5 %, b0 94 %, a new observation 97 %; rho's normal interval 83.5 %
+    for name, n_hit in hits.items():
+        assert 0.88 < n_hit / draws < 0.99, (name, n_hit)
+    assert normal_hits / draws < 0.88  # the t quantile is what covers
+    # unbiased: the mean estimate is within 4 of its standard errors of the truth
+    assert abs(np.mean(rhos) - RHO_C) < 4 * np.std(rhos) / math.sqrt(draws)
+
+
+def test_constant_delta_matches_least_squares_and_brute_force_leave_one_out():
+    rng = np.random.default_rng(21)
+    idx = [0, 3, 5, 6, 8, 9]
+    high = _constant_high(CCD2[idx], rng, 0.3)
+    mf = MultiFidelity("constant").fit(TrueLow(), high, "y", FACTORS, low_points=_natural(CCD2))
+    y = high["y"].to_numpy()
+    X = np.column_stack([f_low(CCD2[idx]), np.ones(len(idx))])
+    beta, *_ = np.linalg.lstsq(X, y, rcond=None)
+    table = mf.coefficients()
+    np.testing.assert_allclose(table["coef"].to_numpy(), beta, rtol=1e-10)
+    s2 = float(np.sum((y - X @ beta) ** 2)) / (len(y) - 2)
+    np.testing.assert_allclose(table["se"], np.sqrt(np.diag(s2 * np.linalg.inv(X.T @ X))))
+    brute = []
+    for i in range(len(y)):
+        keep = np.arange(len(y)) != i
+        b, *_ = np.linalg.lstsq(X[keep], y[keep], rcond=None)
+        brute.append(y[i] - X[i] @ b)
+    np.testing.assert_allclose(mf.loo().residuals, brute, rtol=1e-9, atol=1e-12)
+    # the delta is the constant everywhere, and the parts add up to the prediction
+    parts = mf.decompose(_natural(CCD2[:4]))
+    np.testing.assert_allclose(parts["delta"], beta[1])
+    np.testing.assert_allclose(parts["mean"], mf.predict(_natural(CCD2[:4])).mean)
+
+
+def test_constant_delta_main_effects_are_rho_times_the_low_effects():
+    rng = np.random.default_rng(22)
+    mf = MultiFidelity("constant").fit(
+        TrueLow(), _constant_high(CCD2, rng, 0.2), "y", FACTORS, low_points=_natural(CCD2)
+    )
+    effects = mf.main_effects(level=0.95)
+    q = stats.t.ppf(0.975, len(CCD2) - 2)
+    for name, low_effect in zip(NAMES, (6.0, -4.0), strict=True):  # 2 * (3, -2) in f_low
+        row = effects.loc[name]
+        assert row["low_effect"] == pytest.approx(low_effect)
+        assert row["effect"] == pytest.approx(mf.rho_ * low_effect, rel=1e-9)
+        assert row["std"] == pytest.approx(abs(low_effect) * mf.rho_std_, rel=1e-9)
+        assert row["upper"] - row["effect"] == pytest.approx(q * row["std"], rel=1e-9)
+    # the truth's effects, 0.8 * 6 = 4.8 and 0.8 * -4 = -3.2, resolved with the low ones' signs
+    assert effects["sign"].tolist() == ["+", "-"] and effects["signs_agree"].all()
+
+
+def _auto_choices(idx, slopes, draws, sigma, seed):
+    rng = np.random.default_rng(seed)
+    chosen = []
+    for _ in range(draws):
+        high = _constant_high(CCD2[idx], rng, sigma, slopes)
+        mf = MultiFidelity("auto").fit(TrueLow(), high, "y", FACTORS, low_points=_natural(CCD2))
+        assert mf.candidates_.keys() == {"constant", "linear"}  # 6 < k + 5: no GP
+        rmse = {kind: loo.rmse for kind, loo in mf.candidates_.items()}
+        assert mf.delta_ == min(rmse, key=rmse.get)  # the smaller leave-one-out RMSE
+        chosen.append(mf.delta_)
+    return chosen
+
+
+def test_auto_picks_the_constant_delta_on_a_constant_truth_and_linear_on_a_linear_one():
+    # 6 high points (k + 4): the constant and the linear delta are candidates, the GP is not
+    idx = select_high_points(CCD2, f_low(CCD2), 6, seed=0).indices
+    constant = _auto_choices(idx, (0.0, 0.0), 200, 0.3, seed=23)
+    # leave-one-out picks the linear delta by chance on some draws (its two spare slopes fit
+    # noise): 35 of these 200 draws (17.5 %); the rule must keep it a minority
+    assert constant.count("constant") / len(constant) >= 0.7
+    # slopes of 3 and -2 per coded unit, 10 and 7 times the noise: always linear
+    linear = _auto_choices(idx, (3.0, -2.0), 200, 0.3, seed=24)
+    assert linear.count("linear") == len(linear)
+
+
+def test_auto_with_a_point_it_cannot_leave_out_ranks_behind_a_candidate_that_can():
+    from surrogate._multifidelity import LeaveOneOut, _loo_rank
+
+    def loo(kind, residuals):
+        res = np.asarray(residuals, dtype=float)
+        finite = res[np.isfinite(res)]
+        return LeaveOneOut(kind, res, res, res, float(np.sqrt(np.mean(finite**2))))
+
+    candidates = {"constant": loo("constant", [1.0, -1.0, 1.0]),
+                  "linear": loo("linear", [0.1, np.nan, 0.1])}  # fmt: skip
+    assert min(candidates, key=lambda k: _loo_rank(candidates[k])) == "constant"
+    # equal RMSEs: the simpler delta, the first candidate
+    candidates["linear"] = loo("linear", [1.0, 1.0, -1.0])
+    assert min(candidates, key=lambda k: _loo_rank(candidates[k])) == "constant"
+
+
+def test_a_linear_low_model_serves_the_constant_delta():
+    # rho is identifiable from [low, 1] whenever low varies, which a linear low model does
+    rng = np.random.default_rng(25)
+    low_data = _natural(CCD2)
+    low_data["y"] = 3 + 2 * CCD2[:, 0] + rng.normal(0.0, 0.1, len(CCD2))
+    low = ResponseSurface("linear").fit(low_data, "y", FACTORS)
+    high = _natural(CCD2)
+    high["y"] = 0.5 * (3 + 2 * CCD2[:, 0]) + 1.0 + rng.normal(0.0, 0.05, len(CCD2))
+    mf = MultiFidelity("constant").fit(low, high)
+    est = mf.rho(0.99)
+    assert est.lower < 0.5 < est.upper
+
+
 # --------------------------------------------------------------------------- GP delta
 G5 = np.array(list(itertools.product(np.linspace(-1, 1, 5), repeat=2)))
 
@@ -306,6 +447,35 @@ def test_refuses_too_few_high_points_for_the_linear_delta():
     assert min_high_points("linear", 3) == 6 and min_high_points("auto", 3) == 6
 
 
+@pytest.mark.parametrize(
+    "delta, n, message",
+    [
+        ("constant", 2, "high_points must be >= 3 for delta='constant' with 2 factors, got 2"),
+        ("auto", 4, "high_points must be >= 5 for delta='auto' with 2 factors, got 4"),
+    ],
+)
+def test_refuses_too_few_high_points_for_the_constant_and_auto_deltas(delta, n, message):
+    high = _constant_high(CCD2[:n], np.random.default_rng(18), 0.1)
+    with pytest.raises(ValueError) as err:
+        MultiFidelity(delta).fit(TrueLow(), high, "y", FACTORS, low_points=_natural(CCD2))
+    assert str(err.value) == message
+    # the constant delta's minimum does not grow with the factors; auto's is the linear one's
+    assert min_high_points("constant", 2) == min_high_points("constant", 7) == 3
+    assert min_high_points("auto", 7) == min_high_points("linear", 7) == 10
+
+
+def test_refuses_a_low_model_constant_over_the_high_points_for_the_constant_delta():
+    class FlatLow:
+        def predict(self, X):
+            return np.full(len(X), 4.0)
+
+    high = _constant_high(CCD2[:5], np.random.default_rng(19), 0.1)
+    with pytest.raises(ValueError, match=r"^low predictions must vary over the high points "
+                       r"\(columns \[low, 1\] are collinear, .*: rho is then not identifiable "
+                       "from a constant delta$"):  # fmt: skip
+        MultiFidelity("constant").fit(FlatLow(), high, "y", FACTORS, low_points=_natural(CCD2))
+
+
 def test_refuses_too_few_high_points_for_the_gp_delta():
     rng = np.random.default_rng(15)
     high = _high_frame(CCD2[:6], rng, 0.1)
@@ -403,14 +573,36 @@ def test_d_optimal_subset_equals_exhaustive_search_on_a_small_design():
     assert sel.log_det == pytest.approx(best, rel=1e-12)
 
 
+def test_d_optimal_subset_for_the_constant_delta_equals_exhaustive_search():
+    low = f_low(CCD2)
+    sel = select_high_points(CCD2, low, 4, delta="constant", seed=0)
+    z = (low - low.mean()) / low.std()
+
+    def logdet(idx):
+        X = np.column_stack([z, np.ones(len(z))])[list(idx)]
+        return np.linalg.slogdet(X.T @ X)[1]
+
+    centre = sel.centre_index
+    others = [i for i in range(len(CCD2)) if i != centre]
+    best = max(logdet([centre, *c]) for c in itertools.combinations(others, 3))
+    assert sel.log_det == pytest.approx(best, rel=1e-12) and centre in sel.indices
+    assert sel.d_efficiency == pytest.approx(math.exp(sel.log_det / 2) / 4)
+    # the linear delta's subset is the default, recorded as such
+    assert select_high_points(CCD2, low, 6, seed=0).delta == "linear"
+
+
 @pytest.mark.parametrize(
-    "coded, n, message",
+    "coded, n, delta, message",
     [
-        (CCD2[:8], 5, "coded must contain the centre point"),
-        (CCD2, 4, r"n_points must be an integer in \[5, 11\]"),
-        (CCD2, 12, r"n_points must be an integer in \[5, 11\]"),
+        (CCD2[:8], 5, "linear", "coded must contain the centre point"),
+        (CCD2, 4, "linear", r"n_points must be an integer in \[5, 11\] for the linear "
+                            r"correction model with 2 factors and 11 candidates, got 4"),
+        (CCD2, 12, "linear", r"n_points must be an integer in \[5, 11\]"),
+        (CCD2, 2, "constant", r"n_points must be an integer in \[3, 11\] for the constant "
+                              r"correction model with 2 factors and 11 candidates, got 2"),
+        (CCD2, 7, "gp", r"delta must be one of \('constant', 'linear'\), got 'gp'"),
     ],
-)
-def test_selection_refusals(coded, n, message):
+)  # fmt: skip
+def test_selection_refusals(coded, n, delta, message):
     with pytest.raises(ValueError, match=message):
-        select_high_points(coded, f_low(coded), n)
+        select_high_points(coded, f_low(coded), n, delta=delta)
