@@ -25,7 +25,7 @@ from __future__ import annotations
 
 import math
 import warnings
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 import pandas as pd
@@ -273,7 +273,6 @@ class InverseSolution:
     singular_values: tuple
     weakest_direction: dict
     verdict: CalibrationVerdict
-    notes: tuple[str, ...] = field(default_factory=tuple)
 
     def to_dict(self) -> dict:
         """Plain data (tables as lists of records)."""
@@ -315,16 +314,16 @@ def solve_inverse(spec: CalibrationSpec, problem: InverseProblem, *, samples: in
     scores = (((mean - problem.values) / problem.uncertainties) ** 2).sum(axis=1)
     starts = points[np.argsort(scores)[:STARTS]]
     best = problem.minimise(lambda x: float(problem.objective(x)[0]), starts)
-    bmean, bse = (a[0] for a in problem.predict(best))
-    band = problem.band(bse)
-    predictions = pd.DataFrame({
-        "target": problem.values, "uncertainty": problem.uncertainties, "predicted": bmean,
-        "predicted_se": bse, "band": band, "residual": bmean - problem.values,
-        "normalised": (bmean - problem.values) / problem.uncertainties,
-        "met": np.abs(bmean - problem.values) <= band,
-    }, index=pd.Index(problem.quantities, name="quantity"))  # fmt: skip
     ok = (np.abs(mean - problem.values) <= problem.band(se)).all(axis=1)
     consistent = problem.frame(points[ok])
+    notes = ()
+    if not problem.consistent(best)[0] and ok.any():
+        # the least-squares optimum trades one target against another while sets exist that
+        # meet them all: the best set is the consistent one of least weighted squares
+        best = points[ok][np.argmin(scores[ok])]
+        notes = ("the least-squares optimum misses a target that consistent sets meet; the "
+                 "best set is the sampled consistent set of least weighted squares",)  # fmt: skip
+    predictions = _predictions(problem, best)
     reach = _reach(problem, points, mean)
     sens, singular, weakest = _sensitivities(problem, best)
     ranges = pd.DataFrame({
@@ -333,7 +332,7 @@ def solve_inverse(spec: CalibrationSpec, problem: InverseProblem, *, samples: in
         "consistent_high": consistent.max().to_numpy() if len(consistent) else np.nan,
     }, index=pd.Index(problem.names, name="parameter"))  # fmt: skip
     verdict = _verdict(spec, problem, predictions, reach, ranges, len(consistent), singular,
-                       weakest, fit_quality_frame)  # fmt: skip
+                       weakest, fit_quality_frame, notes)  # fmt: skip
     return InverseSolution(
         best=dict(zip(problem.names, map(float, best), strict=True)),
         predictions=predictions,
@@ -348,6 +347,18 @@ def solve_inverse(spec: CalibrationSpec, problem: InverseProblem, *, samples: in
         weakest_direction=weakest,
         verdict=verdict,
     )
+
+
+def _predictions(problem: InverseProblem, best: np.ndarray) -> pd.DataFrame:
+    """The surrogates at the best set against the targets, one row per quantity."""
+    mean, se = (a[0] for a in problem.predict(best))
+    band = problem.band(se)
+    return pd.DataFrame({
+        "target": problem.values, "uncertainty": problem.uncertainties, "predicted": mean,
+        "predicted_se": se, "band": band, "residual": mean - problem.values,
+        "normalised": (mean - problem.values) / problem.uncertainties,
+        "met": np.abs(mean - problem.values) <= band,
+    }, index=pd.Index(problem.quantities, name="quantity"))  # fmt: skip
 
 
 def _reach(problem: InverseProblem, points: np.ndarray, mean: np.ndarray) -> pd.DataFrame:
@@ -415,8 +426,8 @@ def _describe(q: str) -> str:
 
 
 def _verdict(spec, problem, predictions, reach, ranges, n_consistent, singular, weakest,
-             quality) -> CalibrationVerdict:  # fmt: skip
-    """The verdict and its lines (module docstring)."""
+             quality, notes=()) -> CalibrationVerdict:  # fmt: skip
+    """The verdict and its lines (module docstring); ``notes`` go with them."""
     unit = {q: QUANTITIES[q].unit for q in problem.quantities}
     box = ", ".join(f"{p.name} {p.low:g}-{p.high:g}" for p in spec.parameters)
     unreachable = tuple(q for q in problem.quantities if not reach.loc[q, "reachable"])
@@ -439,7 +450,7 @@ def _verdict(spec, problem, predictions, reach, ranges, n_consistent, singular, 
                 f"{p['residual']:+.3g} {unit[q]}, {p['normalised']:+.2f} uncertainties)"
             )
     at_bound = [name for name in problem.names if _on_bound(ranges.loc[name])]
-    notes = []
+    notes = list(notes)
     if at_bound:
         notes.append(
             "the best set lies on the bound of " + ", ".join(

@@ -55,7 +55,7 @@ def write_calibration_report(spec, plan, analysis, confirmation, material_file,
     figures.mkdir(parents=True, exist_ok=True)
     doc = HtmlDocument(title=f"screwdoe calibration: {spec.name}")
     solution = analysis.solution
-    _summary(doc, spec, analysis, confirmation, material_file)
+    _summary(doc, spec, analysis, confirmation, material_file, confirmation_points)
     _targets(doc, spec, solution, confirmation)
     if solution is not None:
         _parameters(doc, spec, solution)
@@ -68,7 +68,7 @@ def write_calibration_report(spec, plan, analysis, confirmation, material_file,
     return doc.write(path)
 
 
-def _summary(doc, spec, analysis, confirmation, material_file) -> None:
+def _summary(doc, spec, analysis, confirmation, material_file, confirmation_points) -> None:
     doc.heading("Summary")
     if spec.description:
         doc.paragraph(spec.description)
@@ -81,7 +81,13 @@ def _summary(doc, spec, analysis, confirmation, material_file) -> None:
     if confirmation is not None:
         doc.verdict("pass" if confirmation.confirmed else "fail", confirmation.text)
     elif solution is not None and solution.verdict.status != "fail":
-        doc.verdict("warn", "the confirmation runs have not finished")
+        failed = confirmation_points[confirmation_points["status"] == "failed"] if len(
+            confirmation_points) else confirmation_points  # fmt: skip
+        if len(failed):
+            doc.verdict("fail", f"{len(failed)} confirmation run(s) failed",
+                        [str(e) for e in failed["error"]])  # fmt: skip
+        else:
+            doc.verdict("warn", "the confirmation runs have not finished")
     if material_file is not None:
         doc.paragraph(f"Material file: {material_file} (screwdoe simulate --material "
                       f"{material_file}; a study's [material] name = "

@@ -115,27 +115,14 @@ def bulk_test_point(inputs: Mapping) -> PointOutcome:
     """
     import warnings
 
-    import numba
-
-    from studies._evaluate import build_material
+    from studies._evaluate import build_material, point_threads
 
     material = build_material(inputs["material"])
-    threads = int(inputs.get("numba_threads", 1))
-    if threads > numba.config.NUMBA_NUM_THREADS:
-        raise RuntimeError(
-            f"numba_threads {threads} exceeds this worker's NUMBA_NUM_THREADS "
-            f"{numba.config.NUMBA_NUM_THREADS}"
-        )
-    previous = numba.get_num_threads()
-    numba.set_num_threads(threads)
     results = {}
-    try:
-        with warnings.catch_warnings(record=True) as caught:
-            warnings.simplefilter("always")
-            for test, settings in inputs["tests"].items():
-                results[test] = _run_test(test, material, inputs, settings)
-    finally:
-        numba.set_num_threads(previous)
+    with point_threads(inputs), warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        for test, settings in inputs["tests"].items():
+            results[test] = _run_test(test, material, inputs, settings)
     responses = {q: _measured(q, results[QUANTITIES[q].test]) for q in inputs["quantities"]}
     record = {
         "tests": {name: result.to_dict() for name, result in results.items()},

@@ -10,6 +10,7 @@ fill shortfall) go into the point's record, not to stderr.
 
 from __future__ import annotations
 
+import contextlib
 import math
 from collections.abc import Mapping
 
@@ -64,18 +65,17 @@ def inlet_options(inputs: Mapping) -> dict:
     return {"inlet": inlet["kind"], "hopper": hopper}
 
 
-def simulate_point(inputs: Mapping) -> PointOutcome:
-    """Simulate one point and return its responses (value, standard error) and full record."""
-    import warnings
+@contextlib.contextmanager
+def point_threads(inputs: Mapping):
+    """Run the block on the point's ``numba_threads`` (default 1), then restore the count.
 
+    Raises
+    ------
+    RuntimeError
+        When the count exceeds the worker's NUMBA_NUM_THREADS.
+    """
     import numba
 
-    from geometry import ScrewConveyor
-    from solver import simulate_conveyor
-
-    conveyor = ScrewConveyor(**inputs["geometry"])
-    material = build_material(inputs["material"])
-    operating = dict(inputs["operating"])
     threads = int(inputs.get("numba_threads", 1))
     if threads > numba.config.NUMBA_NUM_THREADS:
         raise RuntimeError(
@@ -85,20 +85,33 @@ def simulate_point(inputs: Mapping) -> PointOutcome:
     previous = numba.get_num_threads()
     numba.set_num_threads(threads)
     try:
-        with warnings.catch_warnings(record=True) as caught:
-            warnings.simplefilter("always")
-            result = simulate_conveyor(
-                conveyor,
-                material,
-                speed_rpm=operating.pop("speed_rpm"),
-                mode=inputs["mode"],
-                fidelity=point_fidelity(inputs["fidelity"]),
-                seed=int(inputs["seed"]),
-                **operating,
-                **inlet_options(inputs),
-            )
+        yield
     finally:
         numba.set_num_threads(previous)
+
+
+def simulate_point(inputs: Mapping) -> PointOutcome:
+    """Simulate one point and return its responses (value, standard error) and full record."""
+    import warnings
+
+    from geometry import ScrewConveyor
+    from solver import simulate_conveyor
+
+    conveyor = ScrewConveyor(**inputs["geometry"])
+    material = build_material(inputs["material"])
+    operating = dict(inputs["operating"])
+    with point_threads(inputs), warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        result = simulate_conveyor(
+            conveyor,
+            material,
+            speed_rpm=operating.pop("speed_rpm"),
+            mode=inputs["mode"],
+            fidelity=point_fidelity(inputs["fidelity"]),
+            seed=int(inputs["seed"]),
+            **operating,
+            **inlet_options(inputs),
+        )
     record = _record(result)
     record["warnings"] = list(dict.fromkeys(str(w.message) for w in caught))
     return PointOutcome(responses=collect_responses(result), record=record)

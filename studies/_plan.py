@@ -11,6 +11,7 @@ naming the field, the rule and the value instead of a study of failed points.
 from __future__ import annotations
 
 import functools
+import hashlib
 import inspect
 from collections import Counter
 from collections.abc import Mapping
@@ -140,6 +141,8 @@ def point_inputs(spec: StudySpec, natural: Mapping[str, float], seed: int) -> di
     geometry = dict(spec.geometry)
     operating = dict(spec.operating)
     material = {"name": spec.material["name"], "overrides": dict(spec.material["overrides"])}
+    if material["name"].endswith(".toml"):  # a material file: its content decides the result
+        material["sha256"] = hashlib.sha256(Path(material["name"]).read_bytes()).hexdigest()
     for key in ("batch_time_min",):
         if key in spec.material:
             material[key] = spec.material[key]
@@ -217,16 +220,18 @@ def check_material(spec: StudySpec) -> None:
     Raises
     ------
     SpecError
-        "material.name must be one of ..., got ..." for an unknown name;
+        "material.name must be one of ..., got ..." for an unknown name (a name ending in
+        ".toml" is a material file, `solver.materials.load`);
         "material.overrides: ..." for an override the material refuses.
     """
     from solver import materials
     from studies._evaluate import build_material
 
     name = spec.material["name"]
-    if name not in materials.names():
+    if name not in materials.names() and not name.endswith(".toml"):
         raise SpecError(
-            f"material.name must be one of {', '.join(materials.names())}, got {name!r}"
+            f"material.name must be one of {', '.join(materials.names())} or a material file "
+            f"(*.toml), got {name!r}"
         )
     try:
         build_material(spec.material)

@@ -61,6 +61,59 @@ def test_the_written_material_is_accepted_by_simulate_and_by_a_study(tmp_path, s
     assert tuned.contact("limestone-powder", "steel").friction == 0.3
 
 
+STUDY = """
+name = "on-the-calibrated-material"
+fidelity = "smoke"
+
+[geometry]
+screw_diameter = "160mm"
+shaft_diameter = "70mm"
+pitch = "75mm"
+clearance = "5mm"
+length = "75mm"
+
+[material]
+name = "{material}"
+
+[operating]
+fill_level = 0.5
+
+[[factors]]
+name = "speed_rpm"
+field = "operating.speed_rpm"
+low = 20
+high = 60
+unit = "rpm"
+
+[design]
+type = "ff"
+levels = 2
+
+[responses]
+mass_flow = {{ unit = "kg/s", surrogate = "linear" }}
+"""
+
+
+def test_a_study_plans_on_the_written_material_keyed_by_its_content(tmp_path, stand_in):
+    """A study's [material] name may be the material file: every point is checked on it, and
+    its content digest enters every key (an edited file is another material)."""
+    import hashlib
+
+    from studies._plan import plan_study
+    from studies._spec import parse_spec
+
+    out = tmp_path / "out"
+    main(["calibrate", str(_write(tmp_path, GOOD)), "--out", str(out), "--no-progress"])
+    path = out / "limestone-powder-calibrated.toml"
+    plan = plan_study(parse_spec(STUDY.format(material=path)))
+    digest = hashlib.sha256(path.read_bytes()).hexdigest()
+    for inputs in plan.inputs.values():
+        assert inputs["material"] == {"name": str(path), "overrides": {}, "sha256": digest}
+    path.write_text(path.read_text().replace("restitution = 0.5", "restitution = 0.55", 1))
+    edited = plan_study(parse_spec(STUDY.format(material=path)))
+    assert set(plan.inputs).isdisjoint(edited.inputs)
+
+
 def test_unreachable_targets_exit_1_naming_the_target(tmp_path, stand_in, capsys):
     text = spec_text({"angle_of_repose_deg": 70.0, "bulk_density": 1150.0})
     status = main(["calibrate", str(_write(tmp_path, text)), "--out", str(tmp_path / "o"),

@@ -14,6 +14,7 @@ import pytest
 from calibration_fixtures import CountingPool, analytic_bulk_tests, laws, spec_text
 
 from solver import materials
+from studies._calibration_material import code_commit
 from studies._calibration_spec import parse_calibration_spec
 from studies._calibration_study import run_calibration
 from studies._store import RunStore, SpecMismatchError
@@ -72,9 +73,11 @@ def test_material_file_loads_with_the_best_set_and_its_provenance(calibrated):
     assert material.contacts == expected.contacts
     assert material.to_engine(2.0).radii == {"limestone-powder": 6e-3}
     record = tomllib.loads(path.read_text())["calibration"]
-    head = subprocess.run(["git", "-C", str(Path(__file__).parent), "rev-parse", "HEAD"],
-                          capture_output=True, text=True, check=True).stdout.strip()  # fmt: skip
-    assert record["commit"].startswith(head)
+    git = subprocess.run(["git", "-C", str(Path(__file__).parent), "rev-parse", "HEAD"],
+                         capture_output=True, text=True)  # fmt: skip
+    assert record["commit"] == code_commit()
+    if git.returncode == 0:  # a git checkout: the commit of the code that ran
+        assert record["commit"].startswith(git.stdout.strip())
     assert record["fidelity"] == "smoke" and record["confirmed"] is True
     assert record["parameters"] == best
     by_quantity = {t["quantity"]: t for t in record["targets"]}

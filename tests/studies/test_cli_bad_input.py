@@ -98,7 +98,7 @@ def _spec(tmp_path, old="", new=""):
             'name = "limestone-powder"',
             'name = "sand"',
             "material.name must be one of limestone-powder, concrete, alumina-abrasive, "
-            "fine-powder, got 'sand'",
+            "fine-powder or a material file (*.toml), got 'sand'",
         ),
         (
             "low = 120",

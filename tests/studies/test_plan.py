@@ -110,7 +110,7 @@ def test_a_valid_corner_design_plans_every_point():
             'name = "alumina-abrasive"',
             'name = "sand"',
             "material.name must be one of limestone-powder, concrete, alumina-abrasive, "
-            "fine-powder, got 'sand'",
+            "fine-powder or a material file (*.toml), got 'sand'",
         ),
         (
             'name = "alumina-abrasive"',
