@@ -185,11 +185,17 @@ def _main_effects(doc: HtmlDocument, cfit, units: dict) -> None:
         },
         index=effects.index,
     )
+    inherited = (
+        "; with the constant delta the corrected effect is rho times the low one, and its "
+        "interval carries the low model's uncertainty as well as rho's"
+        if cfit.model.delta_ == "constant"
+        else ""
+    )
     doc.table(
         table.rename_axis("factor"),
         caption=f"{_label(cfit.name, units.get(cfit.name))}: main effects (change from coded -1 "
         "to +1, the other factors at the centre) of the low model and of the corrected model, "
-        "with 95% intervals; sign + or - where the interval excludes 0, else 0",
+        f"with 95% intervals; sign + or - where the interval excludes 0, else 0{inherited}",
         status_column="status",
     )
 

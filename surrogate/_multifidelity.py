@@ -25,7 +25,9 @@ the high points; the discrepancy ``delta`` is one of
 A candidate with a point it cannot leave out (leverage 1, an undefined residual) ranks behind
 every candidate that leaves out all points, as its RMSE is then over fewer points; among
 equal RMSEs the simpler delta (constant, linear, GP in that order) is kept. The low model is
-taken as given: intervals do not include the low model's own uncertainty.
+taken as given: intervals do not include the low model's own uncertainty, except the constant
+delta's main effects, which are the low model's scaled by rho and carry its uncertainty
+(`MultiFidelity.main_effects`).
 
 The high points must be points of the low design (nested designs, as co-kriging needs): the
 correction is learnt where both levels ran.
@@ -289,6 +291,9 @@ class _LeastSquaresDelta:
     def __init__(self, low: np.ndarray, coded: np.ndarray, y: np.ndarray, names, *, slopes: bool):
         self.slopes = slopes
         self.kind = "linear" if slopes else "constant"
+        # a delta with the factor slopes learns a main effect from the high points whatever
+        # the low model's slope (`MultiFidelity.main_effects`); the constant delta inherits it
+        self.absorbs_low_slopes = slopes
         X = self.matrix(low, coded)
         n, p = X.shape
         norms = np.linalg.norm(X, axis=0)
@@ -411,6 +416,9 @@ class _GPDelta:
     """Universal kriging of y on F = [low, 1] with a stationary GP residual (scaled units)."""
 
     kind = "gp"
+    # its residual process follows a smooth error of the low model's slopes, as the linear
+    # delta's slopes do; its kriging variance stays conditional on the low model
+    absorbs_low_slopes = True
 
     def __init__(self, low, coded, y, *, kernel: str, nu: float, n_restarts: int, seed: int):
         from sklearn.exceptions import ConvergenceWarning
@@ -536,6 +544,21 @@ def _loo_rank(loo: LeaveOneOut) -> tuple[int, float]:
 def _rmse(residuals: np.ndarray) -> float:
     finite = residuals[np.isfinite(residuals)]
     return float(np.sqrt(np.mean(finite**2))) if len(finite) else float("nan")
+
+
+def _quantile(level: float, df: float | None) -> float:
+    """Two-sided quantile at `level`: Student-t on `df`, normal for None or infinite df."""
+    if df is None or not math.isfinite(df):
+        return float(stats.norm.ppf(0.5 + level / 2.0))
+    return float(stats.t.ppf(0.5 + level / 2.0, df))
+
+
+def _satterthwaite(parts) -> float | None:
+    """Welch-Satterthwaite degrees of freedom of a sum of variances, `parts` of (variance,
+    df or None for a known variance); None when every part with weight is known."""
+    den = sum(v**2 / df for v, df in parts if df is not None and v > 0)
+    total = sum(v for v, _ in parts)
+    return total**2 / den if den > 0 else None
 
 
 def _sign(lower: float, upper: float, value: float) -> str:
@@ -868,20 +891,37 @@ class MultiFidelity:
         A factor's main effect is the change in the response from its coded -1 to +1 with the
         other factors at their centre.
 
+        With the linear delta (and the GP) the corrected effect ``rho E_low + 2 b_j`` is learnt
+        from the high points: an error in the low model's effect ``E_low`` is taken up by the
+        delta's slope ``b_j``, so the interval of the correction's fit is the interval of the
+        effect. The constant delta has no slope: its effect is ``rho E_low``, and it carries the
+        low model's error, partly offset by rho (a low model too steep along a factor spreads
+        its predictions at the high points, and rho shrinks). For a low `ResponseSurface`
+        (untransformed) with coefficients ``beta_L`` and covariance ``Sigma_L``, the variance
+        is then ``var_fit + g' Sigma_L g`` (first-order delta method, low and high runs
+        independent): ``var_fit = E_low^2 var(rho)`` of the correction given the low model,
+        and ``g = rho c + E_low d(rho)/d(beta_L)``, with ``c`` the effect's contrast of the low
+        model's terms and ``d(rho)/d(beta_L)`` the OLS derivative of rho with respect to the
+        low column (see `_inherited_variance`). The degrees of freedom are Welch-Satterthwaite
+        from the two parts. The high residuals hold part of the low model's error as well, so
+        the interval errs on the safe side where that error dominates (on the synthetic tests,
+        standard errors 1.1-1.3 times the spread of the estimates). Any other low model gives
+        no ``Sigma_L``, and the interval is the correction's alone (conditional on the low
+        model).
+
         Returns
         -------
         pandas.DataFrame
-            Indexed by factor. ``effect``, ``std``, ``lower``, ``upper``, ``sign`` of the
-            corrected model (sign "+" or "-" when the interval excludes 0, else "0");
-            ``low_effect``, ``low_std``, ``low_lower``, ``low_upper``, ``low_sign`` of the low
-            model (intervals only for a `ResponseSurface`; otherwise NaN and the sign of the
-            estimate); ``signs_agree``.
+            Indexed by factor. ``effect``, ``std``, ``df``, ``lower``, ``upper``, ``sign`` of
+            the corrected model (sign "+" or "-" when the interval excludes 0, else "0"; df
+            NaN for a normal quantile); ``low_effect``, ``low_std``, ``low_lower``,
+            ``low_upper``, ``low_sign`` of the low model (intervals only for a
+            `ResponseSurface`; otherwise NaN and the sign of the estimate); ``signs_agree``.
         """
         self._check_fitted()
         if not 0.0 < level < 1.0:
             raise ValueError(f"level must be in (0, 1), got {level}")
         k = len(self.factor_names_)
-        q = self._fit.quantile(level)
         rows = []
         for j, name in enumerate(self.factor_names_):
             coded = np.zeros((2, k))
@@ -891,28 +931,63 @@ class MultiFidelity:
             low = _low_values(self.low_, frame, "main-effect points")
             mean, cov = self._fit.mean_cov(low, coded, full=True)
             effect = float(mean[1] - mean[0])
-            std = math.sqrt(max(cov[0, 0] + cov[1, 1] - 2.0 * cov[0, 1], 0.0))
+            var = max(cov[0, 0] + cov[1, 1] - 2.0 * cov[0, 1], 0.0)
+            df = self._fit.df
             low_effect = float(low[1] - low[0])
-            low_std, low_q = self._low_effect_std(frame, level)
+            low_std, low_df = self._low_effect_std(frame)
+            if not self._fit.absorbs_low_slopes and self._low_is_linear_in_coefficients():
+                inherited = self._inherited_variance(frame, low_effect)
+                df = _satterthwaite([(var, df), (inherited, low_df)])
+                var += inherited
+            std = math.sqrt(var)
+            q = _quantile(level, df)
             lo, hi = effect - q * std, effect + q * std
+            low_q = _quantile(level, low_df) if math.isfinite(low_std) else math.nan
             llo, lhi = low_effect - low_q * low_std, low_effect + low_q * low_std
             sign, low_sign = _sign(lo, hi, effect), _sign(llo, lhi, low_effect)
             rows.append({
-                "factor": name, "effect": effect, "std": std, "lower": lo, "upper": hi,
+                "factor": name, "effect": effect, "std": std,
+                "df": math.nan if df is None else float(df), "lower": lo, "upper": hi,
                 "sign": sign, "low_effect": low_effect, "low_std": low_std, "low_lower": llo,
                 "low_upper": lhi, "low_sign": low_sign, "signs_agree": sign == low_sign,
             })  # fmt: skip
         return pd.DataFrame(rows).set_index("factor")
 
-    def _low_effect_std(self, frame: pd.DataFrame, level: float) -> tuple[float, float]:
-        """Standard error of the low model's effect and its t quantile (NaN if unknown)."""
+    def _low_is_linear_in_coefficients(self) -> bool:
+        """Whether the low model's predictions are its term rows times its coefficients (a
+        `ResponseSurface` on the untransformed response), as `_inherited_variance` needs."""
+        low = self.low_
+        return isinstance(low, ResponseSurface) and not low.transform_.active
+
+    def _inherited_variance(self, frame: pd.DataFrame, low_effect: float) -> float:
+        """Variance the constant delta's effect ``rho E_low`` takes from the low model's
+        coefficients (first-order delta method; `main_effects`).
+
+        With ``X = [low, 1]`` at the high points, ``A = (X'X)^-1``, residuals ``r`` and ``D``
+        the low model's term rows there (``low = D beta_L``), the OLS estimate moves with the
+        low column as ``d(beta) = A (dX' r - X' dX beta)``, so ``d(rho)/d(beta_L) = A_00 r'D
+        - rho (A X'D)_0``.
+        """
+        low, fit = self.low_, self._fit
+        rows, _ = low._design_rows(frame, warn=False)
+        c = rows[1] - rows[0]
+        D, _ = low._design_rows(self.data_[self.factor_names_], warn=False)
+        X = fit.matrix(self.low_at_high_, self.coded_)
+        A = fit.xtx_inv
+        drho = A[0, 0] * (fit.resid @ D) - self.rho_ * (A @ X.T @ D)[0]
+        g = self.rho_ * c + low_effect * drho
+        return max(float(g @ low.xtx_inv_ @ g) * low.s_**2, 0.0)
+
+    def _low_effect_std(self, frame: pd.DataFrame) -> tuple[float, float | None]:
+        """Standard error of the low model's effect and its residual DF (NaN, None if
+        unknown)."""
         low = self.low_
         if not isinstance(low, ResponseSurface):
-            return float("nan"), float("nan")
+            return float("nan"), None
         rows, _ = low._design_rows(frame, warn=False)
         d = rows[1] - rows[0]
         std = math.sqrt(max(float(d @ low.xtx_inv_ @ d), 0.0)) * low.s_
-        return std, float(stats.t.ppf(0.5 + level / 2.0, low.df_resid_))
+        return std, float(low.df_resid_)
 
     def shared_points(self) -> pd.DataFrame:
         """Low against high at the high points.

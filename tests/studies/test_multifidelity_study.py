@@ -4,6 +4,7 @@ optimum against the known high functions, the confirmation at the high level, th
 Fidelity section, the refused export, and resume across the levels."""
 
 import contextlib
+import html
 import io
 import json
 import math
@@ -405,6 +406,7 @@ def test_a_constant_delta_study_runs_three_high_points_chosen_for_the_constant_d
     page = (tmp_path / "report.html").read_text()
     assert "D-optimal for the constant correction model [low, 1]" in page
     assert "Constant is the constant delta" in page and "LOO RMSE constant" in page
+    assert "interval carries the low model's uncertainty as well as rho's" in html.unescape(page)
     # a selection recorded before the constant delta existed was chosen for the linear one
     old = {k: v for k, v in selection.items() if k != "delta"}
     assert HighSelection.from_dict(old).delta == "linear"

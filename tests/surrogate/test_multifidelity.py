@@ -288,6 +288,73 @@ def test_constant_delta_main_effects_are_rho_times_the_low_effects():
     assert effects["sign"].tolist() == ["+", "-"] and effects["signs_agree"].all()
 
 
+def _noisy_low_case(rng, idx, sigma_low, sigma_high):
+    low_data = _natural(CCD2)
+    low_data["y"] = f_low(CCD2) + rng.normal(0.0, sigma_low, len(CCD2))
+    low = ResponseSurface("quadratic").fit(low_data, "y", FACTORS)
+    return low, _constant_high(CCD2[idx], rng, sigma_high)
+
+
+def test_constant_delta_main_effects_carry_the_low_models_uncertainty():
+    # the corrected effect is rho times the low model's: with a noisy low model its interval
+    # must carry the low model's error too. Truth: 0.8 * 6 = 4.8 and 0.8 * -4 = -3.2
+    rng = np.random.default_rng(26)
+    idx = select_high_points(CCD2, f_low(CCD2), 6, seed=0).indices
+    truth, draws = np.array([4.8, -3.2]), 200
+    hits, given_low, values, stds = np.zeros(2), np.zeros(2), [], []
+    for _ in range(draws):
+        low, high = _noisy_low_case(rng, idx, 1.0, 0.3)
+        mf = MultiFidelity("constant").fit(low, high)
+        effects = mf.main_effects(level=0.95)
+        lower, upper = effects["lower"].to_numpy(), effects["upper"].to_numpy()
+        hits += (lower < truth) & (truth < upper)
+        values.append(effects["effect"].to_numpy())
+        stds.append(effects["std"].to_numpy())
+        # the interval given the low model (rho's alone), for comparison
+        half = stats.t.ppf(0.975, len(idx) - 2) * np.abs(effects["low_effect"]) * mf.rho_std_
+        given_low += np.abs(effects["effect"].to_numpy() - truth) < half.to_numpy()
+    # measured: coverage 100 % and 97.5 %, standard errors 1.33 and 1.09 times the spread of
+    # the estimates. The high residuals hold part of the low model's error as well, so the
+    # interval errs on the safe side where that error dominates. rho's interval alone covers
+    # the clearance effect 83 % of the time.
+    assert np.all(hits / draws >= 0.93)
+    ratio = np.mean(stds, axis=0) / np.std(values, axis=0, ddof=1)
+    assert np.all((1.0 < ratio) & (ratio < 1.5)), ratio
+    assert given_low[1] / draws < 0.88
+
+
+def test_constant_delta_inherited_variance_matches_a_numerical_derivative_of_rho():
+    rng = np.random.default_rng(27)
+    idx = [0, 1, 2, 3, 4, 6, 8]
+    low, high = _noisy_low_case(rng, idx, 0.5, 0.3)
+    mf = MultiFidelity("constant").fit(low, high)
+    D, _ = low._design_rows(high[NAMES], warn=False)
+    beta_low = np.linalg.lstsq(D, mf.low_at_high_, rcond=None)[0]  # low = D beta_L there
+    np.testing.assert_allclose(D @ beta_low, mf.low_at_high_, rtol=1e-10)
+    y = high["y"].to_numpy()
+
+    def rho_of(beta):
+        return np.linalg.lstsq(np.column_stack([D @ beta, np.ones(len(y))]), y, rcond=None)[0][0]
+
+    step = 1e-6
+    grad = np.array([(rho_of(beta_low + step * e) - rho_of(beta_low - step * e)) / (2 * step)
+                     for e in np.eye(len(beta_low))])  # fmt: skip
+    effects = mf.main_effects(level=0.95)
+    sigma_low = low.s_**2 * low.xtx_inv_
+    for j, name in enumerate(NAMES):
+        c = np.zeros(2)
+        c[j] = 1.0
+        rows, _ = low._design_rows(_natural(np.array([-c, c])), warn=False)
+        contrast = rows[1] - rows[0]
+        e_low = float(contrast @ beta_low)
+        g = mf.rho_ * contrast + e_low * grad
+        var = e_low**2 * mf.rho_std_**2 + g @ sigma_low @ g
+        assert effects.loc[name, "std"] == pytest.approx(math.sqrt(var), rel=1e-5)
+        parts = [(e_low**2 * mf.rho_std_**2, len(idx) - 2), (g @ sigma_low @ g, low.df_resid_)]
+        df = sum(v for v, _ in parts) ** 2 / sum(v**2 / d for v, d in parts)
+        assert effects.loc[name, "df"] == pytest.approx(df, rel=1e-5)
+
+
 def _auto_choices(idx, slopes, draws, sigma, seed):
     rng = np.random.default_rng(seed)
     chosen = []
