@@ -11,6 +11,11 @@ conveyor) and returns a frozen result with ``to_dict()``:
 * :func:`direct_shear` -> :class:`ShearBoxResult`: a direct shear box at several normal
   stresses, peak and steady shear stress (:class:`ShearTest`), and the Mohr-Coulomb yield loci
   (:func:`fit_yield_locus` -> :class:`YieldLocus`).
+* :func:`inclined_plate` -> :class:`InclinedPlateResult`: the wall friction angle, the
+  inclination at which a bed (or a monolayer) slides on the wall, bisected over trial
+  inclinations (:class:`PlateTrial`).
+* :func:`lifting_cylinder` -> :class:`LiftingCylinderResult`: the angle of repose of the cone a
+  slowly lifted cylinder leaves, by the heap's flank fit.
 
 Each result's ``run`` (:class:`RunRecord`) says how it ran: particles, scale, modulus, final
 kinetic energy, cost. :func:`pour` is the pour they share, for scenes built by hand.
@@ -18,6 +23,8 @@ kinetic energy, cost. :func:`pour` is the pour they share, for scenes built by h
 
 from ._bulk_density import BulkDensityResult, poured_bulk_density, slab_packing
 from ._heap import FlankFit, HeapResult, flank_fit, poured_heap
+from ._inclined_plate import InclinedPlateResult, PlateTrial, inclined_plate
+from ._lifting_cylinder import LiftingCylinderResult, lifting_cylinder
 from ._pour import RunRecord, pour
 from ._shear_box import ShearBoxResult, ShearTest, direct_shear
 from ._yield_locus import YieldLocus, fit_yield_locus
@@ -26,6 +33,9 @@ __all__ = [
     "BulkDensityResult",
     "FlankFit",
     "HeapResult",
+    "InclinedPlateResult",
+    "LiftingCylinderResult",
+    "PlateTrial",
     "RunRecord",
     "ShearBoxResult",
     "ShearTest",
@@ -33,6 +43,8 @@ __all__ = [
     "direct_shear",
     "fit_yield_locus",
     "flank_fit",
+    "inclined_plate",
+    "lifting_cylinder",
     "pour",
     "poured_bulk_density",
     "poured_heap",

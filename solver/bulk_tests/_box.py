@@ -88,3 +88,16 @@ def translating_mesh(sim, mesh, material, direction: str, drive: Drive, name: st
     origin = np.add(at, offset)
     return sim.add_mesh(mesh, material, name=name, axis=(0.0, 1.0, 0.0), origin=origin,
                         angular_velocity=drive.angular_velocity)  # fmt: skip
+
+
+def tube(radius: float, z, segments: int) -> list:
+    """Corners of the ``segments`` vertical faces of a polygonal tube about the z axis.
+
+    The polygon is circumscribed about the circle of ``radius`` (m): each face touches it at its
+    middle, so no sphere inside the circle reaches outside the tube. z = (lo, hi), m.
+    """
+    vertex_radius = radius / np.cos(np.pi / segments)
+    a = 2.0 * np.pi * (np.arange(segments + 1) + 0.5) / segments
+    x, y = vertex_radius * np.cos(a), vertex_radius * np.sin(a)
+    return [[[x[k], y[k], z[0]], [x[k + 1], y[k + 1], z[0]], [x[k + 1], y[k + 1], z[1]],
+             [x[k], y[k], z[1]]] for k in range(segments)]  # fmt: skip

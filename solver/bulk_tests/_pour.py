@@ -64,6 +64,25 @@ class ScaledMaterial:
         return math.sqrt(self.length_factor)
 
 
+def material_of(material) -> BulkMaterial:
+    """``material`` itself, or the catalogue material (or material file) of that name.
+
+    Raises
+    ------
+    ValueError
+        Neither a BulkMaterial nor a name :func:`solver.materials.get` knows.
+    """
+    if isinstance(material, str):
+        from solver import materials
+
+        return materials.get(material)
+    if not isinstance(material, BulkMaterial):
+        raise ValueError(
+            f"material must be a solver.materials.BulkMaterial or a material name, got {material!r}"
+        )
+    return material
+
+
 def scaled_material(material, scale: float = 1.0, youngs_modulus: float | None = None):
     """The material's engine objects at ``scale`` and ``youngs_modulus`` (see module doc).
 
@@ -121,17 +140,25 @@ def pour(sim, region, radius, material, *, batches, count, interval, settle, fir
     first_seed : int
     speed : float
         Downward speed at placement, m/s.
+
+    Returns
+    -------
+    dict
+        ``{material name: (k,) int64}``: the ids of the spheres poured, by material.
     """
     phases = material if isinstance(material, dict) else {material: (radius, 1.0)}
     order = sorted(phases.items(), key=lambda kv: -np.max(kv[1][0]))
+    ids = {name: [] for name, _ in order}
     for batch in range(batches):
         for k, (name, (r, share)) in enumerate(order):
             n = int(round(share * count))
             if n:
-                sim.fill(region, r, name, count=n, seed=(first_seed + batch) * len(order) + k,
-                         velocities=(0.0, 0.0, -speed))  # fmt: skip
+                ids[name].append(sim.fill(region, r, name, count=n,
+                                          seed=(first_seed + batch) * len(order) + k,
+                                          velocities=(0.0, 0.0, -speed)))  # fmt: skip
         sim.run(interval)
     sim.run(settle)
+    return {name: np.concatenate(v) if v else np.zeros(0, np.int64) for name, v in ids.items()}
 
 
 def phases_of(tm: ScaledMaterial) -> dict:

@@ -1,0 +1,87 @@
+"""The lifting cylinder (solver.bulk_tests._lifting_cylinder): its tube, its lift and its cone;
+slow tests: ``NUMBA_NUM_THREADS=1 python -m pytest -m slow -s
+tests/solver/test_bulk_lifting_cylinder.py``.
+
+The cone's flanks are fitted by the poured heap's flank_fit (tested against heaps of known slope
+in test_bulk_heap.py). The library limestone coarse-grained twice (6 mm radius) at quick's
+6.5e7 Pa, as the heap test runs it.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import warnings
+
+import numba
+import numpy as np
+import pytest
+
+from solver import materials
+from solver.bulk_tests import LiftingCylinderResult, lifting_cylinder
+from solver.bulk_tests._box import quads, tube
+
+QUICK_YOUNGS_MODULUS = 6.5e7
+SCALE = 2.0
+
+
+def lift(count=2000, cylinder_diameters=12.0, **replace) -> LiftingCylinderResult:
+    mat = materials.get("limestone-powder").replace(**replace)
+    old = numba.get_num_threads()
+    numba.set_num_threads(1)
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)  # soft contacts overlap a few %
+            res = lifting_cylinder(mat, scale=SCALE, youngs_modulus=QUICK_YOUNGS_MODULUS,
+                                   count=count, cylinder_diameters=cylinder_diameters)  # fmt: skip
+    finally:
+        numba.set_num_threads(old)
+    flanks = " / ".join(f"{f:.1f}" for f in res.flanks_deg)
+    print(f"\n{replace or 'limestone'}: cone {res.angle_of_repose_deg:.1f} deg ({flanks}), "
+          f"height {res.height * 1e3:.0f} mm from a {res.fill_height * 1e3:.0f} mm fill, "
+          f"{res.run.n_particles} spheres, {res.run.wall_time:.0f} s")  # fmt: skip
+    return res
+
+
+def test_the_tube_is_circumscribed_about_its_circle():
+    radius, segments = 0.03, 48
+    vertices, faces = quads(tube(radius, (0.0, 0.1), segments))
+    assert faces.shape == (2 * segments, 3)
+    # every vertex on the circumscribed circle, each face's middle on the inscribed one
+    rho = np.hypot(vertices[:, 0], vertices[:, 1])
+    assert rho == pytest.approx(radius / math.cos(math.pi / segments), rel=1e-12)
+    mids = vertices.reshape(segments, 4, 3).mean(axis=1)
+    assert np.hypot(mids[:, 0], mids[:, 1]) == pytest.approx(radius, rel=1e-12)
+    assert set(np.round(vertices[:, 2], 12)) == {0.0, 0.1}
+    # closed around: the faces' horizontal edges sum to the polygon's perimeter
+    edges = vertices.reshape(segments, 4, 3)
+    perimeter = np.linalg.norm(edges[:, 1, :2] - edges[:, 0, :2], axis=1).sum()
+    assert perimeter == pytest.approx(2 * segments * radius * math.tan(math.pi / segments))
+
+
+@pytest.mark.filterwarnings("ignore:largest overlap:RuntimeWarning")
+def test_a_small_cylinder_lifted_leaves_a_lower_wider_cone():
+    """300 spheres in a tube 8 diameters across (about 1 min on one loaded thread): the tube
+    clears the bed, which collapses to a cone lower than the fill, standing at an angle; too few
+    spheres for the angle itself (its flanks scatter by 10 deg)."""
+    res = lift(count=300, cylinder_diameters=8.0)
+    assert res.run.n_particles == 300  # none left the floor
+    assert res.lift_distance > res.fill_height
+    assert res.height < 0.8 * res.fill_height
+    assert 10.0 < res.angle_of_repose_deg < 50.0
+    assert res.lift_speed == pytest.approx(0.05 * math.sqrt(SCALE))  # Froude-scaled
+    assert res.cylinder_diameter == pytest.approx(8.0 * 2 * 0.006)
+    json.dumps(res.to_dict())
+
+
+@pytest.mark.parametrize(("change", "message"), [
+    ({"count": 10}, "count must be an integer >= 50, got 10"),
+    ({"batches": 0}, "batches must be an integer >= 1, got 0"),
+    ({"cylinder_diameters": 3.0}, r"cylinder_diameters must be in \[4, inf\], got 3"),
+    ({"scale": 0.0}, "scale"),
+    ({"material": "granite"}, "material must be one of"),
+])  # fmt: skip
+def test_bad_cylinder_arguments_are_refused(change, message):
+    kwargs = {"material": "limestone-powder", **change}
+    with pytest.raises(ValueError, match=message):
+        lifting_cylinder(**kwargs)
