@@ -223,7 +223,7 @@ def _sensitivity(doc, spec, solution, figures: Path) -> None:
     doc.heading("Sensitivities at the best set")
     frame = solution.sensitivities.copy()
     frame["unit"] = [f"{_unit(q)} per unit" for q in frame["quantity"]]
-    doc.table(frame.set_index(["quantity", "parameter"]), caption=(
+    doc.table(frame.set_index("quantity"), caption=(
         "derivative: of the quantity by the parameter at the best set; range effect: the change "
         "of the quantity from the parameter's low to its high end, the others at the best set; "
         "scaled: derivative x range / uncertainty, the number of uncertainty bands the "

@@ -148,3 +148,17 @@ def test_the_bundled_specs_hold_the_seed_values():
 def test_the_bundled_specs_are_package_data():
     pyproject = tomllib.loads((Path(__file__).parents[2] / "pyproject.toml").read_text())
     assert "specs/calibration/*.toml" in pyproject["tool"]["setuptools"]["package-data"]["studies"]
+
+
+def test_a_ccd_is_face_centred_inside_the_ranges():
+    """design.type = "ccd": 4 cube, 4 axial (on the faces) and 3 centre points for two
+    parameters, every one inside the ranges (a friction below 0 could not be run)."""
+    spec = parse_calibration_spec(BASE.replace('type = "lhs"\npoints = 16', 'type = "ccd"'))
+    assert spec.design == {"type": "ccd", "center": 3}
+    plan = plan_calibration(spec)
+    design = [p for p in plan.points if p.point_type != "replicate"]
+    assert len(design) == 11
+    for p, parameter in ((p, q) for p in design for q in spec.parameters):
+        assert parameter.low <= p.natural[parameter.name] <= parameter.high
+    coded = sorted({round(abs(v), 9) for p in design for v in p.coded.values()})
+    assert coded == [0.0, 1.0]
