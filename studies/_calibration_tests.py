@@ -18,6 +18,8 @@ import math
 from collections.abc import Mapping
 from dataclasses import dataclass
 
+import numpy as np
+
 from studies._runner import PointOutcome
 
 
@@ -44,6 +46,10 @@ QUANTITIES = {
         Quantity("peak_friction_angle_deg", "shear", "deg", "shear-box friction angle (peak)",
                  0.0, 90.0),
         Quantity("cohesion", "shear", "Pa", "shear-box cohesion (steady locus)", -1e7, 1e7),
+        Quantity("wall_friction_angle_deg", "plate", "deg", "inclined-plate wall friction angle",
+                 0.0, 90.0),
+        Quantity("cylinder_repose_deg", "cylinder", "deg",
+                 "angle of repose (lifting cylinder)", 0.0, 90.0),
     )
 }  # fmt: skip
 
@@ -53,17 +59,23 @@ QUANTITIES = {
 #: at quick on one loaded core), smoke a third of them (400 and 600 spheres: a few seconds, for
 #: tests; its heaps scatter more). The shear box shears at 0.01 m/s (inertial number below the
 #: quasi-static 1e-3 bound, solver.bulk_tests._shear_box) except at paper, which uses seed 004's
-#: 0.001 m/s; its side is the larger of seed 004's 60 mm and BOX_MIN_DIAMETERS parcels.
+#: 0.001 m/s; its side is the larger of seed 004's 60 mm and BOX_MIN_DIAMETERS parcels. The
+#: inclined plate bisects the wall friction angle under a bed 4 diameters deep (2 at smoke) to
+#: 0.25 deg (1 deg at smoke); the lifting cylinder holds the function's 2,000 spheres (600).
 TEST_SETTINGS = {
     "smoke": {
         "heap": {"batches": 20, "count": 20},
         "bulk_density": {"batches": 30, "count": 20, "points": 50_000},
         "shear": {"normal_stresses": [3e3, 9e3], "shear_velocity": 0.01, "travel": 0.05},
+        "plate": {"layers": 2, "tolerance_deg": 1.0},
+        "cylinder": {"count": 600},
     },
     "quick": {
         "heap": {"batches": 40, "count": 30},
         "bulk_density": {"batches": 30, "count": 40, "points": 200_000},
         "shear": {"normal_stresses": [3e3, 6e3, 9e3], "shear_velocity": 0.01, "travel": 0.1},
+        "plate": {"layers": 4, "tolerance_deg": 0.25},
+        "cylinder": {"count": 2000},
     },
 }
 TEST_SETTINGS["fine"] = TEST_SETTINGS["quick"]
@@ -83,7 +95,7 @@ BED_SEED_OFFSET = 100
 def tests_for(quantities) -> list[str]:
     """The tests that measure ``quantities``, in `TEST_SETTINGS` order."""
     wanted = {QUANTITIES[q].test for q in quantities}
-    return [t for t in ("heap", "bulk_density", "shear") if t in wanted]
+    return [t for t in TEST_SETTINGS["quick"] if t in wanted]
 
 
 def test_settings(fidelity: str, quantities, radius: float) -> dict:
@@ -141,6 +153,10 @@ def _run_test(test: str, material, inputs: Mapping, settings: Mapping):
     if test == "bulk_density":
         return bulk_tests.poured_bulk_density(material, **common, **settings,
                                               seed=seed + BED_SEED_OFFSET)  # fmt: skip
+    if test == "plate":
+        return bulk_tests.inclined_plate(material, **common, **settings, seed=seed)
+    if test == "cylinder":
+        return bulk_tests.lifting_cylinder(material, **common, **settings, seed=seed)
     box = float(settings["box_length"])
     return bulk_tests.direct_shear(
         material,
@@ -159,11 +175,21 @@ def _finite_or_none(value) -> float | None:
 
 def _measured(quantity: str, result) -> tuple[float, float | None]:
     """(value, standard error) of ``quantity`` from its test's result. A heap's error is that of
-    the mean of its two flanks, |left - right| / 2; a bed's is not estimated (None)."""
+    the mean of its two flanks, |left - right| / 2, a lifted cone's that of the mean of its four
+    (sd / 2); a bed's is not estimated (None); the plate's is that of a value uniform over its
+    bisection interval (half-width / sqrt 3)."""
     if quantity == "angle_of_repose_deg":
         return result.angle_of_repose_deg, abs(result.left_deg - result.right_deg) / 2.0
     if quantity == "bulk_density":
         return result.bulk_density, None
+    if quantity == "wall_friction_angle_deg":
+        return result.wall_friction_angle_deg, _finite_or_none(
+            result.uncertainty_deg / math.sqrt(3)
+        )
+    if quantity == "cylinder_repose_deg":
+        flanks = [float(f) for f in result.flanks_deg]
+        se = float(np.std(flanks, ddof=1) / math.sqrt(len(flanks))) if len(flanks) > 1 else None
+        return result.angle_of_repose_deg, se
     if quantity == "friction_angle_deg":
         return result.steady.friction_angle_deg, _finite_or_none(
             result.steady.friction_angle_stderr_deg
@@ -183,6 +209,8 @@ def warmup_bulk_tests(inputs: Mapping) -> None:
         "heap": {"batches": 1, "count": 8},
         "bulk_density": {"batches": 1, "count": 8, "points": 1000},
         "shear": {"normal_stresses": [3e3, 6e3], "shear_velocity": 0.05, "travel": 0.01},
+        "plate": {"layers": 1, "tolerance_deg": 30.0},
+        "cylinder": {"count": 50, "batches": 1},
     }
     for test, settings in inputs["tests"].items():
         small = {**settings, **tiny[test]}

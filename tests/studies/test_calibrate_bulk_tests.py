@@ -1,6 +1,6 @@
 """The real bulk tests behind a calibration point (studies._calibration_tests): one smoke point
 of the limestone spec through the studies' store and runner, and (slow) a smoke calibration of
-particle friction end to end."""
+rolling friction end to end."""
 
 from __future__ import annotations
 
@@ -90,11 +90,13 @@ def test_a_smoke_bed_point_runs_through_the_store(tmp_path, one_thread):
 
 
 @pytest.mark.slow
-def test_a_smoke_calibration_of_friction_runs_end_to_end(tmp_path, one_thread):
-    """Particle friction alone on the angle of repose at smoke (5 points and a confirmation,
-    about 1-2 min): the surrogate rises with friction, and the confirmation heap agrees with the
-    surrogate's prediction within three combined standard errors (heap scatter and the
-    surrogate's own)."""
+def test_a_smoke_calibration_of_rolling_friction_runs_end_to_end(tmp_path, one_thread):
+    """Rolling friction (both pairs) alone on the angle of repose at smoke: 4 points, a centre
+    replicate and a confirmation (about 1.5 min of CPU; 33 min of wall time on the loaded
+    2-core machine). The heap steepens with rolling friction (the library limestone's 3 mm
+    heap stands at 19.8 deg with 0.05 and 37 deg with 0.4, solver/catalogue/limestone-powder.
+    toml), and the confirmation heap agrees with the surrogate's prediction within three
+    combined standard errors (the fit's residual scatter and its own)."""
     text = SPEC.read_text().replace('fidelity = "quick"', 'fidelity = "smoke"')
     text = text.replace("replicates = 2", "replicates = 1").replace(
         "confirmation_runs = 2", "confirmation_runs = 1"
@@ -109,9 +111,10 @@ uncertainty = 2.0
 surrogate = "linear"
 
 [[parameters]]
-name = "friction"
-low = 0.2
-high = 0.9
+name = "rolling_friction"
+field = ["rolling_friction", "wall_rolling_friction"]
+low = 0.05
+high = 0.6
 
 [design]
 type = "lhs"
@@ -122,11 +125,39 @@ points = 4
                               progress=False)  # fmt: skip
     solution = outcome.analysis.solution
     model = outcome.analysis.fits["angle_of_repose_deg"].model
-    print(f"smoke friction calibration: best {solution.best}, verdict {solution.verdict.headline}")
-    assert model.params_[1] > 0  # the heap steepens with friction
+    print(
+        f"smoke rolling-friction calibration: best {solution.best}, "
+        f"{solution.verdict.headline}; slope {model.params_[1]:.3g} deg per half range"
+    )
+    assert model.params_[1] > 0  # the heap steepens with rolling friction
     if outcome.confirmation is not None:
         row = outcome.confirmation.table.loc["angle_of_repose_deg"]
         combined = math.hypot(model.s_, solution.predictions.loc["angle_of_repose_deg",
                                                                   "predicted_se"])  # fmt: skip
         assert abs(row["measured"] - row["predicted"]) <= 3 * combined
         assert outcome.material_file is not None and outcome.material_file.exists()
+
+
+def test_each_quantity_is_read_from_its_test_with_its_standard_error():
+    """`_measured` on results shaped as the bulk tests return them: the heap's error is half
+    its flank difference, the cone's the standard error of its four flanks, the plate's that of
+    a value uniform over its bisection interval, the shear box's its locus's."""
+    from types import SimpleNamespace as R
+
+    from studies._calibration_tests import QUANTITIES, _measured, tests_for
+
+    heap = R(angle_of_repose_deg=36.0, left_deg=35.0, right_deg=37.0)
+    assert _measured("angle_of_repose_deg", heap) == (36.0, 1.0)
+    cone = R(angle_of_repose_deg=34.0, flanks_deg=(33.0, 35.0, 33.0, 35.0))
+    assert _measured("cylinder_repose_deg", cone) == (34.0, pytest.approx(2 / math.sqrt(3) / 2))
+    plate = R(wall_friction_angle_deg=24.0, uncertainty_deg=0.25)
+    assert _measured("wall_friction_angle_deg", plate) == (24.0, pytest.approx(0.25 / 3**0.5))
+    locus = R(friction_angle_deg=30.0, friction_angle_stderr_deg=math.nan, cohesion=100.0,
+              cohesion_stderr=20.0)  # fmt: skip
+    box = R(steady=locus, peak=R(friction_angle_deg=33.0, friction_angle_stderr_deg=1.5))
+    assert _measured("friction_angle_deg", box) == (30.0, None)  # two stresses: no error
+    assert _measured("peak_friction_angle_deg", box) == (33.0, 1.5)
+    assert _measured("cohesion", box) == (100.0, 20.0)
+    assert _measured("bulk_density", R(bulk_density=1200.0)) == (1200.0, None)
+    assert tests_for(QUANTITIES) == ["heap", "bulk_density", "shear", "plate", "cylinder"]
+    assert tests_for(["friction_angle_deg", "cohesion", "angle_of_repose_deg"]) == ["heap", "shear"]

@@ -33,7 +33,8 @@ def test_a_valid_spec_is_read_with_its_defaults():
 @pytest.mark.parametrize(("old", "new", "message"), [
     ('quantity = "angle_of_repose_deg"', 'quantity = "repose"',
      "targets[0].quantity must be one of angle_of_repose_deg, bulk_density, friction_angle_deg, "
-     "peak_friction_angle_deg, cohesion, got 'repose'"),
+     "peak_friction_angle_deg, cohesion, wall_friction_angle_deg, cylinder_repose_deg, "
+     "got 'repose'"),
     ("value = 36.4", "value = 95.0",
      "targets[0].value must be in (0, 90) deg for angle_of_repose_deg, got 95"),
     ("uncertainty = 1.0", "uncertainty = -1.0", "targets[0].uncertainty must be > 0 deg, got -1"),
