@@ -16,12 +16,15 @@ conveyor) and returns a frozen result with ``to_dict()``:
   inclinations (:class:`PlateTrial`).
 * :func:`lifting_cylinder` -> :class:`LiftingCylinderResult`: the angle of repose of the cone a
   slowly lifted cylinder leaves, by the heap's flank fit.
+* :func:`orifice_discharge` -> :class:`DischargeResult`: the mass flow out of a flat-bottomed
+  bin's circular orifice, beside Beverloo's correlation.
 
 Each result's ``run`` (:class:`RunRecord`) says how it ran: particles, scale, modulus, final
 kinetic energy, cost. :func:`pour` is the pour they share, for scenes built by hand.
 """
 
 from ._bulk_density import BulkDensityResult, poured_bulk_density, slab_packing
+from ._discharge import DischargeResult, orifice_discharge
 from ._heap import FlankFit, HeapResult, flank_fit, poured_heap
 from ._inclined_plate import InclinedPlateResult, PlateTrial, inclined_plate
 from ._lifting_cylinder import LiftingCylinderResult, lifting_cylinder
@@ -31,6 +34,7 @@ from ._yield_locus import YieldLocus, fit_yield_locus
 
 __all__ = [
     "BulkDensityResult",
+    "DischargeResult",
     "FlankFit",
     "HeapResult",
     "InclinedPlateResult",
@@ -45,6 +49,7 @@ __all__ = [
     "flank_fit",
     "inclined_plate",
     "lifting_cylinder",
+    "orifice_discharge",
     "pour",
     "poured_bulk_density",
     "poured_heap",

@@ -90,14 +90,26 @@ def translating_mesh(sim, mesh, material, direction: str, drive: Drive, name: st
                         angular_velocity=drive.angular_velocity)  # fmt: skip
 
 
-def tube(radius: float, z, segments: int) -> list:
-    """Corners of the ``segments`` vertical faces of a polygonal tube about the z axis.
-
-    The polygon is circumscribed about the circle of ``radius`` (m): each face touches it at its
-    middle, so no sphere inside the circle reaches outside the tube. z = (lo, hi), m.
-    """
-    vertex_radius = radius / np.cos(np.pi / segments)
+def polygon(radius: float, segments: int) -> tuple[np.ndarray, np.ndarray]:
+    """(x, y), each (segments + 1,), of the regular polygon about the z axis circumscribed about
+    the circle of ``radius`` (m; each edge touches it at its middle), the first corner repeated."""
     a = 2.0 * np.pi * (np.arange(segments + 1) + 0.5) / segments
-    x, y = vertex_radius * np.cos(a), vertex_radius * np.sin(a)
+    corner = radius / np.cos(np.pi / segments)
+    return corner * np.cos(a), corner * np.sin(a)
+
+
+def tube(radius: float, z, segments: int) -> list:
+    """Corners of the ``segments`` vertical faces of a tube about the z axis, z = (lo, hi) (m),
+    its :func:`polygon` of ``radius``: no sphere inside the circle reaches outside the tube."""
+    x, y = polygon(radius, segments)
     return [[[x[k], y[k], z[0]], [x[k + 1], y[k + 1], z[0]], [x[k + 1], y[k + 1], z[1]],
              [x[k], y[k], z[1]]] for k in range(segments)]  # fmt: skip
+
+
+def annulus(inner: float, outer: float, z: float, segments: int) -> list:
+    """Corners of the horizontal ring at height z between the :func:`polygon` of ``inner`` (the
+    hole holds that circle) and that of ``outer`` (the edge a :func:`tube` of it meets), m."""
+    xi, yi = polygon(inner, segments)
+    xo, yo = polygon(outer, segments)
+    return [[[xi[k], yi[k], z], [xo[k], yo[k], z], [xo[k + 1], yo[k + 1], z],
+             [xi[k + 1], yi[k + 1], z]] for k in range(segments)]  # fmt: skip

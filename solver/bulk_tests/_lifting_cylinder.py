@@ -1,9 +1,9 @@
 """Lifting cylinder: the angle of repose of the cone a slowly lifted cylinder of material leaves.
 
-An open vertical tube of the material's wall (a ``SEGMENTS``-sided mesh circumscribed about a
+An open vertical tube of the material's wall (a ``_bin.SEGMENTS``-sided mesh circumscribed about a
 circle ``cylinder_diameters`` largest particle diameters across) stands on a floor of the wall
 (the plane z = 0). ``count`` spheres are poured into it in ``batches`` from a region inside the
-tube above the bed (:func:`solver.bulk_tests.pour`) and settle; the tube then rises at
+tube above the bed (:mod:`solver.bulk_tests._bin`) and settle; the tube then rises at
 ``lift_speed`` (default ``LIFT_SPEED``) until its rim is ``CLEARANCE_DIAMETERS`` above the
 highest sphere, and the cone it leaves settles for ``SETTLE`` s. Both of the cone's profiles
 through its axis, along x and along y, are fitted as the poured heap's flanks are
@@ -26,27 +26,18 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 import _validation as validate
-from solver import Box, Cylinder
+from solver import Box
 
-from . import _box, _pour
+from . import _bin, _box, _pour
 from ._heap import flank_fit
 
-#: Faces of the tube (its circumscribed polygon is 0.2 % wider than the circle at a corner).
-SEGMENTS = 48
 #: Lift speed for REFERENCE_RADIUS spheres, m/s (Froude-scaled): a lift Froude number
 #: v^2 / (g d) of 0.04, slow against the flow the cone's collapse sets off.
 LIFT_SPEED = 0.05
 #: The lift ends when the tube's rim is this many diameters above the highest sphere.
 CLEARANCE_DIAMETERS = 2.0
-#: Settling of the filled tube and of the cone for REFERENCE_RADIUS spheres, s (Froude-scaled);
-#: the pour's batch interval.
-FILL_SETTLE = 0.5
+#: Settling of the cone for REFERENCE_RADIUS spheres, s (Froude-scaled).
 SETTLE = 1.0
-_INTERVAL = 0.08
-#: Solid fraction the tube's fill height is estimated with, and the solid fraction of the
-#: region each batch is placed in (random sequential addition jams near 0.38).
-_BED_FRACTION = 0.6
-_BATCH_FRACTION = 0.2
 #: The floor extends this many tube radii from the axis (particles beyond are deleted).
 _FLOOR_RADII = 5.0
 
@@ -137,20 +128,13 @@ def lifting_cylinder(material, *, scale: float = 1.0, youngs_modulus: float | No
     speed = LIFT_SPEED * kt if lift_speed is None else lift_speed
     d = 2.0 * r
     radius = 0.5 * diameters * d
-    phases = _pour.phases_of(tm)
-    volume = sum(f * 4.0 / 3.0 * math.pi * rp**3 for rp, f in phases.values())
-    # the settled bed's height, and the batch region above it (inside the tube, clear of it)
-    bed_height = count * volume / (_BED_FRACTION * math.pi * radius**2)
-    per_batch = math.ceil(count / batches)
-    region_length = per_batch * volume / (_BATCH_FRACTION * math.pi * (radius - r) ** 2)
-    z_region = bed_height + d
-    tube_top = z_region + region_length + 2.0 * d
+    plan = _bin.tube_pour(tm, radius, count, batches)
     sim = _pour.simulation(tm)
     wall = tm.engine.wall_name
     sim.add_plane((0.0, 0.0, 0.0), (0.0, 0.0, 1.0), wall)
     # the floor: _FLOOR_RADII times the tube's radius or the base of a 45 deg cone of the bed
-    floor = _FLOOR_RADII * max(radius, (3.0 * bed_height * radius**2) ** (1.0 / 3.0))
-    far = 10.0 * (floor + tube_top)
+    floor = _FLOOR_RADII * max(radius, (3.0 * plan.bed_height * radius**2) ** (1.0 / 3.0))
+    far = 10.0 * (floor + plan.top)
     for lo, hi in (
         ((-far, -far), (-floor, far)),
         ((floor, -far), (far, far)),
@@ -159,14 +143,10 @@ def lifting_cylinder(material, *, scale: float = 1.0, youngs_modulus: float | No
     ):
         sim.add_outlet(Box((lo[0], lo[1], -far), (hi[0], hi[1], far)))  # fmt: skip
     drive = _box.Drive()
-    tube = _box.quads(_box.tube(radius, (0.0, tube_top), SEGMENTS))
+    tube = _box.quads(_box.tube(radius, (0.0, plan.top), _bin.SEGMENTS))
     _box.translating_mesh(sim, tube, wall, "z", drive, "cylinder")
-    region = Cylinder((0.0, 0.0, z_region), (0.0, 0.0, 1.0), radius - r, region_length)
     start = time.perf_counter()
-    _pour.pour(sim, region, None, phases, batches=batches, count=per_batch,
-               interval=_INTERVAL * kt, settle=FILL_SETTLE * kt, first_seed=seed,
-               speed=_pour.POUR_SPEED * kt)  # fmt: skip
-    fill_height = float((sim.positions[:, 2] + sim.radii).max())
+    fill_height = _bin.pour_into_tube(sim, tm, plan, batches, seed)
     lift = fill_height + CLEARANCE_DIAMETERS * d
     drive.speed = speed
     sim.run(lift / speed)

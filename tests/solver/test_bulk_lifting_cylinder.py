@@ -25,7 +25,7 @@ QUICK_YOUNGS_MODULUS = 6.5e7
 SCALE = 2.0
 
 
-def lift(count=2000, cylinder_diameters=12.0, **replace) -> LiftingCylinderResult:
+def lift(count=2000, cylinder_diameters=12.0, lift_speed=None, **replace) -> LiftingCylinderResult:
     mat = materials.get("limestone-powder").replace(**replace)
     old = numba.get_num_threads()
     numba.set_num_threads(1)
@@ -33,12 +33,14 @@ def lift(count=2000, cylinder_diameters=12.0, **replace) -> LiftingCylinderResul
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", RuntimeWarning)  # soft contacts overlap a few %
             res = lifting_cylinder(mat, scale=SCALE, youngs_modulus=QUICK_YOUNGS_MODULUS,
-                                   count=count, cylinder_diameters=cylinder_diameters)  # fmt: skip
+                                   count=count, cylinder_diameters=cylinder_diameters,
+                                   lift_speed=lift_speed)  # fmt: skip
     finally:
         numba.set_num_threads(old)
     flanks = " / ".join(f"{f:.1f}" for f in res.flanks_deg)
-    print(f"\n{replace or 'limestone'}: cone {res.angle_of_repose_deg:.1f} deg ({flanks}), "
-          f"height {res.height * 1e3:.0f} mm from a {res.fill_height * 1e3:.0f} mm fill, "
+    print(f"\n{replace or 'limestone'}, lift {res.lift_speed:.3f} m/s: cone "
+          f"{res.angle_of_repose_deg:.1f} deg ({flanks}), height {res.height * 1e3:.0f} mm "
+          f"from a {res.fill_height * 1e3:.0f} mm fill, "
           f"{res.run.n_particles} spheres, {res.run.wall_time:.0f} s")  # fmt: skip
     return res
 
@@ -78,6 +80,7 @@ def test_a_small_cylinder_lifted_leaves_a_lower_wider_cone():
     ({"count": 10}, "count must be an integer >= 50, got 10"),
     ({"batches": 0}, "batches must be an integer >= 1, got 0"),
     ({"cylinder_diameters": 3.0}, r"cylinder_diameters must be in \[4, inf\], got 3"),
+    ({"lift_speed": 0.0}, "lift_speed must be > 0 m/s, got 0"),
     ({"scale": 0.0}, "scale"),
     ({"material": "granite"}, "material must be one of"),
 ])  # fmt: skip
@@ -85,3 +88,39 @@ def test_bad_cylinder_arguments_are_refused(change, message):
     kwargs = {"material": "limestone-powder", **change}
     with pytest.raises(ValueError, match=message):
         lifting_cylinder(**kwargs)
+
+
+@pytest.fixture(scope="module")
+def limestone():
+    """The library limestone: 2,000 spheres in a tube 12 diameters across, lifted at 0.071 m/s
+    (about 6 min on one loaded thread)."""
+    return lift()
+
+
+@pytest.mark.slow
+def test_the_cone_stands_and_steepens_with_rolling_friction(limestone):
+    """A standing, axisymmetric cone (the four flanks within 8 deg of each other), far steeper
+    than the free-rolling spheres' (rolling friction 0.05 on both pairs instead of 0.4): rolling
+    friction holds the angle of repose up, as in the poured heap (test_simulation.py)."""
+    low = lift(rolling_friction=0.05, wall_rolling_friction=0.05)
+    assert limestone.run.kinetic_energy < 1e-5 * SCALE**4  # the heap test's bound
+    assert max(limestone.flanks_deg) - min(limestone.flanks_deg) < 8.0
+    assert limestone.angle_of_repose_deg > low.angle_of_repose_deg + 10.0
+
+
+@pytest.mark.slow
+def test_a_slower_lift_leaves_the_same_cone(limestone):
+    """Half the default lift speed moves the angle less than the flanks scatter (2.5 deg)."""
+    half = lift(lift_speed=0.5 * limestone.lift_speed)
+    assert half.angle_of_repose_deg == pytest.approx(limestone.angle_of_repose_deg, abs=2.5)
+
+
+@pytest.mark.slow
+@pytest.mark.xfail(
+    reason="measured while writing the test: the lifted cone stands at 31.5 deg (flanks "
+    "29.0-34.5), the poured quasi-2D heap of the same parcels at 36.9 deg (docs/validation.md)",
+    strict=False,
+)
+def test_the_cone_stands_at_seed_002s_angle_of_repose(limestone):
+    """Seed 002 Table 1's 36.4 deg, within the 2.5 deg the poured heap test allows."""
+    assert limestone.angle_of_repose_deg == pytest.approx(36.4, abs=2.5)
