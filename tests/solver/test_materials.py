@@ -563,3 +563,37 @@ def test_engine_impact_of_coarse_grained_material_keeps_overlap_ratio():
     # restitution is the engine's business (Tsuji/EDEM damping on Hertz is approximate); here
     # only that it is scale-free and near the seed's 0.44
     assert e1 == pytest.approx(0.44, abs=0.02) and e2 == pytest.approx(e1, rel=1e-6)
+
+
+# ----------------------------------------------------------------------------- material files
+
+
+def test_a_material_file_outside_the_catalogue_loads_by_path(tmp_path):
+    """materials.get takes a path ending in .toml (materials.load): the file's own name, and
+    the values as the catalogue format gives them; a [calibration] record is accepted."""
+    text = (materials.CATALOGUE / "limestone-powder.toml").read_text()
+    text = text.replace('name = "limestone-powder"\n', 'name = "my-limestone"\n', 1)
+    path = tmp_path / "mine.toml"
+    path.write_text(text.replace("friction = 0.5 ", "friction = 0.61 ", 1)
+                    + '\n[calibration]\nspec = "by hand"\n')  # fmt: skip
+    mine = materials.get(str(path))
+    assert mine == materials.load(path)
+    assert mine.name == "my-limestone"
+    assert mine.contact("limestone-powder", "limestone-powder").friction == 0.61
+    library = materials.get("limestone-powder")
+    assert mine.phases == library.phases and mine.wall == library.wall
+
+
+@pytest.mark.parametrize(("text", "message"), [
+    ("name = [", "must be valid TOML"),
+    ('colour = "red"\nname = "x"', "keys must be among"),
+    ("source = 'x'", "name must be a non-empty string, got None"),
+])  # fmt: skip
+def test_a_bad_material_file_is_refused_naming_the_file(tmp_path, text, message):
+    path = tmp_path / "bad.toml"
+    path.write_text(text)
+    with pytest.raises(ValueError, match=message) as info:
+        materials.get(str(path))
+    assert str(path) in str(info.value)
+    with pytest.raises(FileNotFoundError):
+        materials.get(str(tmp_path / "none.toml"))
