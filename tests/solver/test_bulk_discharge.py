@@ -92,7 +92,9 @@ def test_a_small_bin_discharges_at_a_steady_rate():
     assert res.orifice_diameter == pytest.approx(6 * 0.012)
     assert res.bin_over_orifice == pytest.approx(2.0)
     assert res.bulk_density == pytest.approx(1205.0, rel=0.1)  # the poured bed's
-    assert res.run.n_particles == pytest.approx(800 * (1 - res.discharged_fraction), abs=1)
+    sphere = 4.0 / 3.0 * math.pi * 0.006**3 * 1980.0  # kg
+    left = res.fill_mass * (1.0 - res.discharged_fraction)
+    assert res.run.n_particles * sphere == pytest.approx(left, rel=1e-9)
     json.dumps(res.to_dict())
 
 
