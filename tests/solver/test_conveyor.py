@@ -47,7 +47,7 @@ def full():
 
 def test_a_truncated_full_run_is_the_short_screw_with_length_responses_scaled():
     """max_pitches simulates the first pitches only: the same run as a screw of that length,
-    with torque, power and wear rate scaled to the whole length by the developed pitch (mass
+    with torque, power and wear rate scaled to the whole length by the last conveying pitch (mass
     flow and shear intensity as they are)."""
     import dataclasses
 
@@ -64,7 +64,7 @@ def test_a_truncated_full_run_is_the_short_screw_with_length_responses_scaled():
     assert long.n_particles == short.n_particles
     for name in ("mass_flow", "shear_intensity", "fill_fraction"):
         assert getattr(long, name) == pytest.approx(getattr(short, name), rel=1e-12), name
-    # torque and power: inlet and last pitch as simulated, the developed pitch over the rest
+    # torque and power: the 3 pitches as simulated, the conveying pitch (pitch 1) over the rest
     np.testing.assert_allclose(short.revolutions["length_factor"], 1.0)
     np.testing.assert_allclose(
         long.revolutions["torque"],
