@@ -151,7 +151,7 @@ def orifice_discharge(material, *, scale: float = 1.0, youngs_modulus: float | N
     bin_diameters : float
         Bin diameter in largest particle diameters (> orifice_diameters + 2).
     count : int
-        Spheres poured (>= 100).
+        Spheres to pour (>= 100; rounded up to a multiple of ``batches``).
     batches : int
         Batches they are poured in (>= 1).
     seed : int

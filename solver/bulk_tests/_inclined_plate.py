@@ -15,11 +15,21 @@ kernels read at every advance). The bed, made once:
 Each trial inclination starts from that bed at rest: a new Simulation with its spheres (their
 contact history starts afresh), settled for ``RESETTLE`` s under vertical gravity, gravity then
 turned from vertical to theta over ``RAMP`` s and held for ``HOLD`` s (times for
-REFERENCE_RADIUS spheres, Froude-scaled). The bed slid when its centre of mass has moved more
-than ``SLIDE_RADII`` largest radii down the slope. The inclination is bisected inside
-``bracket_deg`` until the interval between the steepest trial that held and the flattest that
-slid is at most ``tolerance_deg`` wide; the wall friction angle is its midpoint, its
+REFERENCE_RADIUS spheres, Froude-scaled). The bed slid when its centre of mass accelerates down
+the slope: its velocity, sampled ``CHECKS`` times over the hold, has grown at
+``SLIDE_ACCELERATION`` g or more over the latest half of the samples. The inclination is bisected
+inside ``bracket_deg`` until the interval between the steepest trial that held and the flattest
+that slid is at most ``tolerance_deg`` wide; the wall friction angle is its midpoint, its
 uncertainty half its width.
+
+Sliding is acceleration, not displacement: below the onset the engine's spheres creep down the
+plate at a steady speed when the rolling model is the constant torque (its torque acts on the
+spin of the step before, so the spin jitters from step to step, and the jitter's contact-point
+velocity, through the tangential dashpot, lifts the tangential force over the Coulomb cap once
+the spring is near it; the spring is truncated each time). Measured on the monolayer below,
+mu_w 0.3 (onset 16.70 deg): 0.11 mm/s at 10 deg, 0.34 at 15, 1.9 at 16, 4.8 at 16.64, steady;
+none with the EPSD rolling spring. The result records that speed at ``held_deg``
+(``creep_speed``).
 
 Reference (the physics check). One sphere on a plate at inclination theta, with wall friction
 mu_w and wall rolling friction mu_r (this engine's rolling torque at a wall is capped at
@@ -30,9 +40,8 @@ theta = atan(mu_w) and then slides without rolling (the sliding friction's coupl
 mu_w m g cos theta R stays below the rolling cap). A monolayer of such spheres is that sphere
 many times over (equal accelerations: they do not press on each other). A sphere that slides
 accelerates at a = g (sin theta - mu_w cos theta), da/dtheta = g / cos(theta_w) at the onset,
-so a trial ``d_theta`` above the onset moves ``SLIDE_RADII`` radii only after
-``sqrt(2 SLIDE_RADII R cos(theta_w) / (g d_theta))``: ``detection_limit_deg`` is the
-``d_theta`` that needs the whole hold, the most a trial that held can lie above the onset.
+so a trial less than ``SLIDE_ACCELERATION cos(theta_w)`` rad above the onset holds:
+``detection_limit_deg``, the most a trial that held can lie above the onset.
 
 A deeper bed slides on the plate as a block, rolls on it, or shears inside (a cohesionless bed
 where the wall friction exceeds the internal friction); the result's ``base_speed_ratio`` and
@@ -61,8 +70,10 @@ MONOLAYER_COVERAGE = 0.4
 _BED_FRACTION = 0.6
 #: The deeper bed is poured in batches of about this many diameters of bed each.
 _BATCH_LAYERS = 1.5
-#: The bed slid when its centre of mass has moved this many largest radii down the slope.
-SLIDE_RADII = 0.5
+#: The bed slid when its centre of mass accelerates down the slope at this many g or more: a
+#: sliding sphere 0.055 deg above the onset at 17 deg (module docstring); the creep below the
+#: onset keeps its speed within 1e-4 m/s2.
+SLIDE_ACCELERATION = 1e-3
 #: Phases of a trial for REFERENCE_RADIUS spheres, s (Froude-scaled): re-settling at rest,
 #: turning gravity, holding the inclination; and the pour's batch interval and settle.
 RESETTLE = 0.05
@@ -72,8 +83,9 @@ _INTERVAL = 0.07
 _SETTLE = 0.5
 #: Steps between the callbacks that turn gravity and sum the bed's downslope displacement.
 _EVERY = 20
-#: A trial checks for sliding (and stops early) after each of this many parts of its hold.
-_CHECKS = 10
+#: Samples of the bed's velocity over the hold; a trial checks for sliding (and stops early
+#: when it slid) at each from the second on.
+CHECKS = 10
 #: A sphere touches the plate when its gap is below this fraction of its radius.
 _CONTACT_GAP = 0.05
 
@@ -86,11 +98,13 @@ class PlateTrial:
     ----------
     inclination_deg : float
     slid : bool
-        The centre of mass moved more than ``SLIDE_RADII`` radii down the slope.
+        The centre of mass accelerated down the slope (module docstring).
+    acceleration : float
+        Its downslope acceleration over the latest half of the samples, m/s2.
     displacement : float
         Downslope displacement of the bed's centre of mass over the trial, m.
     velocity : float
-        Its downslope velocity at the end, m/s.
+        Its downslope velocity at the end, m/s (a steady creep where the bed held).
     base_speed_ratio : float
         Mean downslope velocity of the spheres touching the plate over the bed's (1: the bed
         moves as a block; below 1: it shears inside), at the end; NaN when the bed is at rest.
@@ -103,6 +117,7 @@ class PlateTrial:
 
     inclination_deg: float
     slid: bool
+    acceleration: float
     displacement: float
     velocity: float
     base_speed_ratio: float
@@ -132,6 +147,8 @@ class InclinedPlateResult:
         How far above the onset a sliding sphere's trial can hold (module docstring), deg.
     base_speed_ratio, slip_ratio : float
         Of the trial at slid_deg (:class:`PlateTrial`): how the bed moved there.
+    creep_speed : float
+        Downslope speed at the end of the trial at held_deg, m/s (module docstring).
     layers : int
         1: a monolayer; more: the bed's depth in diameters.
     bracket_deg : tuple of float
@@ -140,8 +157,8 @@ class InclinedPlateResult:
         Widest accepted [held_deg, slid_deg], deg.
     hold_time, ramp_time : float
         Of each trial, s.
-    slide_distance : float
-        Displacement that counts as sliding, m.
+    slide_acceleration : float
+        Acceleration that counts as sliding, m/s2.
     trials : tuple of PlateTrial
         In the order run.
     run : RunRecord
@@ -156,12 +173,13 @@ class InclinedPlateResult:
     detection_limit_deg: float
     base_speed_ratio: float
     slip_ratio: float
+    creep_speed: float
     layers: int
     bracket_deg: tuple
     tolerance_deg: float
     hold_time: float
     ramp_time: float
-    slide_distance: float
+    slide_acceleration: float
     trials: tuple
     run: _pour.RunRecord
 
@@ -229,8 +247,9 @@ def inclined_plate(material, *, scale: float = 1.0, youngs_modulus: float | None
     tm = _pour.scaled_material(mat, scale, youngs_modulus)
     start = time.perf_counter()
     bed = _make_bed(tm, layers, seed)
-    kt, r = tm.time_factor, tm.radius
-    trial = _Trial(tm, bed, RESETTLE * kt, RAMP * kt, HOLD * kt, SLIDE_RADII * r)
+    kt = tm.time_factor
+    g = _pour.STANDARD_GRAVITY
+    trial = _Trial(tm, bed, RESETTLE * kt, RAMP * kt, HOLD * kt, SLIDE_ACCELERATION * g)
     trials = []
 
     def run(theta):
@@ -258,9 +277,9 @@ def inclined_plate(material, *, scale: float = 1.0, youngs_modulus: float | None
     else:
         slid = lo
     at = next((t for t in trials if t.inclination_deg == slid), None)
-    g = _pour.STANDARD_GRAVITY
+    below = next((t for t in trials if t.inclination_deg == held), None)
     onset = math.radians(0.5 * (held + slid)) if math.isfinite(held + slid) else math.radians(hi)
-    limit = 2.0 * trial.slide * math.cos(onset) / (g * trial.hold**2)
+    limit = SLIDE_ACCELERATION * math.cos(onset)
     return InclinedPlateResult(
         wall_friction_angle_deg=0.5 * (held + slid),
         uncertainty_deg=0.5 * (slid - held),
@@ -269,12 +288,13 @@ def inclined_plate(material, *, scale: float = 1.0, youngs_modulus: float | None
         detection_limit_deg=math.degrees(limit),
         base_speed_ratio=at.base_speed_ratio if at else math.nan,
         slip_ratio=at.slip_ratio if at else math.nan,
+        creep_speed=below.velocity if below else math.nan,
         layers=layers,
         bracket_deg=(lo, hi),
         tolerance_deg=tolerance,
         hold_time=trial.hold,
         ramp_time=trial.ramp,
-        slide_distance=trial.slide,
+        slide_acceleration=trial.slide,
         trials=tuple(trials),
         run=_pour.run_record(sim, tm, start, seed),
     )
@@ -338,14 +358,24 @@ class _Trial:
             sim.add_particles(pos, bed.radii[name], name)
         sim.run(self.resettle)
         tilt = _Tilt(sim, math.radians(theta_deg), self.ramp)
-        total = self.ramp + self.hold
-        part = total / _CHECKS
-        while sim.time - tilt.t0 < total * (1 - 1e-9) and tilt.displacement <= self.slide:
-            sim.run(part, callback=tilt, every=_EVERY)
+        sim.run(self.ramp, callback=tilt, every=_EVERY)
+        times, speeds = [sim.time], [_motion(sim)[0]]
+        acceleration, slid = math.nan, False
+        for k in range(1, CHECKS + 1):
+            sim.run(self.hold / CHECKS, callback=tilt, every=_EVERY)
+            times.append(sim.time)
+            speeds.append(_motion(sim)[0])
+            if k >= 2:
+                j = k // 2
+                acceleration = (speeds[k] - speeds[j]) / (times[k] - times[j])
+                if acceleration >= self.slide:
+                    slid = True
+                    break
         v, base, slip = _motion(sim)
         trial = PlateTrial(
             inclination_deg=float(theta_deg),
-            slid=bool(tilt.displacement > self.slide),
+            slid=slid,
+            acceleration=float(acceleration),
             displacement=float(tilt.displacement),
             velocity=v,
             base_speed_ratio=base,

@@ -100,7 +100,7 @@ def lifting_cylinder(material, *, scale: float = 1.0, youngs_modulus: float | No
     cylinder_diameters : float
         Inner diameter of the tube in largest particle diameters (>= 4).
     count : int
-        Spheres poured (>= 50).
+        Spheres to pour (>= 50; rounded up to a multiple of ``batches``).
     batches : int
         Batches they are poured in (>= 1).
     lift_speed : float, optional

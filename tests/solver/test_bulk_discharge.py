@@ -119,12 +119,17 @@ def two_orifices():
 
 @pytest.mark.slow
 def test_two_orifices_discharge_in_beverloos_ratio(two_orifices):
-    """The flow rises by ((7 - k) / (5 - k))^2.5: between 3.0 (k = 1.4) and 5.3 (k = 2.9)."""
+    """The flow rises by ((7 - k) / (5 - k))^2.5: between 3.0 (k = 1.4) and 5.3 (k = 2.9), within
+    two standard errors of the measured ratio (from the two flows' standard errors)."""
     small, large = two_orifices
     lo, hi = (((7.0 - k) / (5.0 - k)) ** 2.5 for k in BEVERLOO_K)
     ratio = large.mass_flow / small.mass_flow
-    print(f"ratio {ratio:.2f} (Beverloo {lo:.2f}-{hi:.2f})")
-    assert lo <= ratio <= hi
+    error = ratio * math.hypot(small.mass_flow_stderr / small.mass_flow,
+                               large.mass_flow_stderr / large.mass_flow)  # fmt: skip
+    exponent = math.log(ratio) / math.log((7.0 - 1.5) / (5.0 - 1.5))
+    print(f"ratio {ratio:.2f} +- {error:.2f} (Beverloo {lo:.2f}-{hi:.2f}); exponent at k = 1.5: "
+          f"{exponent:.2f}")  # fmt: skip
+    assert lo - 2.0 * error <= ratio <= hi + 2.0 * error
 
 
 @pytest.mark.slow

@@ -7,8 +7,9 @@ and wall rolling friction mu_r (the rolling torque capped at mu_r R F_n), stays 
 tan(theta) <= min(mu_w, mu_r); with mu_r > mu_w it then slides without rolling at
 theta = atan(mu_w), with mu_r < mu_w it rolls at atan(mu_r). A monolayer of spheres apart is
 that sphere many times over. A trial that held may lie up to ``detection_limit_deg`` above the
-onset (a sphere sliding slower than the detection needs), so the onset lies in
-[held_deg - detection_limit_deg, slid_deg].
+onset (a sphere accelerating slower than the detection needs), so the onset lies in
+[held_deg - detection_limit_deg, slid_deg]. Below the onset the spheres creep at a steady speed
+(the module docstring: the constant-torque rolling model's jitter); a creep is no slide.
 
 A bed on a rigid plate: the plate carries the bed's whole weight, the tangential part
 W sin(theta) and the normal W cos(theta), through contacts each with |F_t| <= mu_w F_n, so no
@@ -49,7 +50,8 @@ def plate(layers=1, tolerance_deg=0.25, **replace) -> InclinedPlateResult:
     print(f"\n{replace}, layers {layers}: {res.wall_friction_angle_deg:.2f} +- "
           f"{res.uncertainty_deg:.2f} deg (held {res.held_deg:.3f}, slid {res.slid_deg:.3f}, "
           f"detection {res.detection_limit_deg:.3f}); base speed ratio "
-          f"{res.base_speed_ratio:.2f}, slip ratio {res.slip_ratio:.2f}; "
+          f"{res.base_speed_ratio:.2f}, slip ratio {res.slip_ratio:.2f}; creep at held "
+          f"{res.creep_speed * 1e3:.2f} mm/s; "
           f"{res.run.n_particles} spheres, {len(res.trials)} trials, "
           f"{res.run.wall_time:.0f} s")  # fmt: skip
     return res
@@ -87,7 +89,7 @@ def test_the_result_records_its_settings_and_trials(monolayer_half):
     json.dumps(d)  # plain data
     assert d["bracket_deg"] == [0.0, 60.0]
     assert d["layers"] == 1 and d["tolerance_deg"] == 1.0
-    assert d["slide_distance"] == pytest.approx(0.5 * 0.006)  # half a 6 mm radius
+    assert d["slide_acceleration"] == pytest.approx(1e-3 * 9.81)
     assert d["run"]["scale"] == SCALE and d["run"]["youngs_modulus"] == QUICK_YOUNGS_MODULUS
     frame = res.to_frame()
     assert list(frame["inclination_deg"]) == sorted(t.inclination_deg for t in res.trials)
