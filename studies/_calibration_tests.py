@@ -84,9 +84,12 @@ TEST_SETTINGS["paper"] = {
     "shear": {"normal_stresses": [3e3, 6e3, 9e3], "shear_velocity": 0.001, "travel": 0.1},
 }
 
-#: Seed 004's shear box side, m, and the least box side in parcel diameters (ASTM D3080: 10).
+#: Seed 004's shear box side, m, and the least box side in parcel diameters. ASTM D3080 asks
+#: for 10; the box's random fill (sized for a solid fraction of 0.25 of the whole box, placed
+#: clear of its walls) needs more room for coarse parcels: at 10 diameters it placed only 519 of
+#: 536 smoke alumina parcels (15.5 mm) before giving up, so 15.
 BOX_LENGTH = 0.06
-BOX_MIN_DIAMETERS = 10.0
+BOX_MIN_DIAMETERS = 15.0
 
 #: Offset of the bed pour's seed from the point's seed (the pour and the heap draw apart).
 BED_SEED_OFFSET = 100
