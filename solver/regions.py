@@ -151,6 +151,26 @@ class Fill:
         )
 
 
+def radius_bounds(radius):
+    """(r_min, r_max) in m of one radius or of the bounds of a uniform radius distribution.
+
+    Raises
+    ------
+    ValueError
+        Not one number or two, a radius <= 0 or not finite, or r_min > r_max.
+    """
+    r = np.atleast_1d(np.asarray(radius, dtype=float))
+    if r.size == 1:
+        r_min = r_max = float(r[0])
+    elif r.size == 2:
+        r_min, r_max = float(r[0]), float(r[1])
+    else:
+        raise ValueError(f"radius must be a number or (r_min, r_max), got {radius!r}")
+    if not (r_min > 0 and r_max >= r_min and math.isfinite(r_max)):
+        raise ValueError(f"radius must be > 0 with r_min <= r_max, got {radius!r}")
+    return r_min, r_max
+
+
 def fill(
     region,
     radius,
@@ -195,15 +215,7 @@ def fill(
             f"fill needs exactly one of count and solid_fraction, got count={count!r}, "
             f"solid_fraction={solid_fraction!r}"
         )
-    r = np.atleast_1d(np.asarray(radius, dtype=float))
-    if r.size == 1:
-        r_min = r_max = float(r[0])
-    elif r.size == 2:
-        r_min, r_max = float(r[0]), float(r[1])
-    else:
-        raise ValueError(f"radius must be a number or (r_min, r_max), got {radius!r}")
-    if not (r_min > 0 and r_max >= r_min and math.isfinite(r_max)):
-        raise ValueError(f"radius must be > 0 with r_min <= r_max, got {radius!r}")
+    r_min, r_max = radius_bounds(radius)
     if count is not None and (int(count) != count or count <= 0):
         raise ValueError(f"count must be a positive integer, got {count!r}")
     if solid_fraction is not None and not (0.0 < solid_fraction < 0.74):
