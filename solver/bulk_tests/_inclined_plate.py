@@ -23,13 +23,13 @@ that slid is at most ``tolerance_deg`` wide; the wall friction angle is its midp
 uncertainty half its width.
 
 Sliding is acceleration, not displacement: below the onset the engine's spheres creep down the
-plate at a steady speed when the rolling model is the constant torque (its torque acts on the
-spin of the step before, so the spin jitters from step to step, and the jitter's contact-point
-velocity, through the tangential dashpot, lifts the tangential force over the Coulomb cap once
-the spring is near it; the spring is truncated each time). Measured on the monolayer below,
-mu_w 0.3 (onset 16.70 deg): 0.11 mm/s at 10 deg, 0.34 at 15, 1.9 at 16, 4.8 at 16.64, steady;
-none with the EPSD rolling spring. The result records that speed at ``held_deg``
-(``creep_speed``).
+plate at a steady speed when the rolling model is the constant torque. Measured on the monolayer
+below, mu_w 0.3 (onset 16.70 deg): 0.11 mm/s at 10 deg, 0.34 at 15, 1.9 at 16, 4.8 at 16.64,
+steady; none with the EPSD rolling spring (at 16.5 and 16.64 deg). The likely mechanism, not
+instrumented: the constant torque acts on the spin of the step before, so the spin jitters from
+step to step, and the jitter's contact-point velocity, through the tangential dashpot, lifts the
+tangential force over the Coulomb cap once the spring is near it, truncating the spring each
+time. The result records that speed at ``held_deg`` (``creep_speed``).
 
 Reference (the physics check). One sphere on a plate at inclination theta, with wall friction
 mu_w and wall rolling friction mu_r (this engine's rolling torque at a wall is capped at

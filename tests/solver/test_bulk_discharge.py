@@ -18,11 +18,10 @@ from __future__ import annotations
 
 import json
 import math
-import warnings
 
-import numba
 import numpy as np
 import pytest
+from bulk_runs import on_one_thread
 
 from solver import materials
 from solver.bulk_tests import DischargeResult, orifice_discharge
@@ -36,16 +35,15 @@ FREE_ROLLING = {"rolling_friction": 0.05, "wall_rolling_friction": 0.05}
 
 def discharge(orifice_diameters, count=3000, bin_diameters=16.0, **replace) -> DischargeResult:
     mat = materials.get("limestone-powder").replace(**{**FREE_ROLLING, **replace})
-    old = numba.get_num_threads()
-    numba.set_num_threads(1)
-    try:
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", RuntimeWarning)  # soft contacts overlap a few %
-            res = orifice_discharge(mat, scale=SCALE, youngs_modulus=QUICK_YOUNGS_MODULUS,
-                                    orifice_diameters=orifice_diameters, count=count,
-                                    bin_diameters=bin_diameters)  # fmt: skip
-    finally:
-        numba.set_num_threads(old)
+    res = on_one_thread(
+        orifice_discharge,
+        mat,
+        scale=SCALE,
+        youngs_modulus=QUICK_YOUNGS_MODULUS,
+        orifice_diameters=orifice_diameters,
+        count=count,
+        bin_diameters=bin_diameters,
+    )
     print(f"\nD0 {orifice_diameters} d: {res.mass_flow:.3f} +- {res.mass_flow_stderr:.3f} kg/s "
           f"(Beverloo band {res.beverloo_low:.3f}-{res.beverloo_high:.3f}, k at C 0.58 "
           f"{res.beverloo_k:.2f}); rho_b {res.bulk_density:.0f} kg/m3, fill "

@@ -23,10 +23,9 @@ from __future__ import annotations
 
 import json
 import math
-import warnings
 
-import numba
 import pytest
+from bulk_runs import on_one_thread
 
 from solver import materials
 from solver.bulk_tests import InclinedPlateResult, inclined_plate
@@ -38,15 +37,14 @@ SCALE = 2.0
 
 def plate(layers=1, tolerance_deg=0.25, **replace) -> InclinedPlateResult:
     mat = materials.get("limestone-powder").replace(**replace)
-    old = numba.get_num_threads()
-    numba.set_num_threads(1)  # tens to hundreds of spheres: a second thread only adds waits
-    try:
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", RuntimeWarning)  # soft contacts overlap a few %
-            res = inclined_plate(mat, scale=SCALE, youngs_modulus=QUICK_YOUNGS_MODULUS,
-                                 layers=layers, tolerance_deg=tolerance_deg)  # fmt: skip
-    finally:
-        numba.set_num_threads(old)
+    res = on_one_thread(
+        inclined_plate,
+        mat,
+        scale=SCALE,
+        youngs_modulus=QUICK_YOUNGS_MODULUS,
+        layers=layers,
+        tolerance_deg=tolerance_deg,
+    )
     print(f"\n{replace}, layers {layers}: {res.wall_friction_angle_deg:.2f} +- "
           f"{res.uncertainty_deg:.2f} deg (held {res.held_deg:.3f}, slid {res.slid_deg:.3f}, "
           f"detection {res.detection_limit_deg:.3f}); base speed ratio "

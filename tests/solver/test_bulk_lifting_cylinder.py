@@ -11,11 +11,10 @@ from __future__ import annotations
 
 import json
 import math
-import warnings
 
-import numba
 import numpy as np
 import pytest
+from bulk_runs import on_one_thread
 
 from solver import materials
 from solver.bulk_tests import LiftingCylinderResult, lifting_cylinder
@@ -27,16 +26,15 @@ SCALE = 2.0
 
 def lift(count=2000, cylinder_diameters=12.0, lift_speed=None, **replace) -> LiftingCylinderResult:
     mat = materials.get("limestone-powder").replace(**replace)
-    old = numba.get_num_threads()
-    numba.set_num_threads(1)
-    try:
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", RuntimeWarning)  # soft contacts overlap a few %
-            res = lifting_cylinder(mat, scale=SCALE, youngs_modulus=QUICK_YOUNGS_MODULUS,
-                                   count=count, cylinder_diameters=cylinder_diameters,
-                                   lift_speed=lift_speed)  # fmt: skip
-    finally:
-        numba.set_num_threads(old)
+    res = on_one_thread(
+        lifting_cylinder,
+        mat,
+        scale=SCALE,
+        youngs_modulus=QUICK_YOUNGS_MODULUS,
+        count=count,
+        cylinder_diameters=cylinder_diameters,
+        lift_speed=lift_speed,
+    )
     flanks = " / ".join(f"{f:.1f}" for f in res.flanks_deg)
     print(f"\n{replace or 'limestone'}, lift {res.lift_speed:.3f} m/s: cone "
           f"{res.angle_of_repose_deg:.1f} deg ({flanks}), height {res.height * 1e3:.0f} mm "
