@@ -1,3 +1,4 @@
+import multiprocessing.connection
 import os
 import re
 import signal
@@ -235,8 +236,13 @@ def test_cancelled_local_pool_stops_its_running_points():
     start = time.monotonic()
     pool.close(cancel=True)
     pool.close()  # the command's own close afterwards must not wait either
-    for p in processes:
-        p.join(timeout=10.0)
+    # each worker's sentinel becomes ready when it exits. Process.join/is_alive are not used:
+    # the executor's own thread reaps the same processes, and a waitpid lost to it leaves
+    # is_alive() True for a process that is gone
+    running = [p.sentinel for p in processes]
+    while running and time.monotonic() - start < 10.0:
+        for ready in multiprocessing.connection.wait(running, timeout=0.5):
+            running.remove(ready)
     assert time.monotonic() - start < 10.0
-    assert not any(p.is_alive() for p in processes)
+    assert not running, f"{len(running)} worker(s) still running 10 s after the cancel"
     assert not future.done() or future.exception() is not None  # it never finished its sleep
