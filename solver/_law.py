@@ -125,6 +125,17 @@ def interaction_range(cohesion, p, r_eff):
 
 
 @njit(cache=True, inline="always")
+def capped_overlap(capped, cap_ratio, delta, r_min):
+    """The overlap the law sees: ``delta`` (m), at most ``cap_ratio`` x ``r_min`` (m) when
+    ``capped`` (a compile-time constant: the uncapped kernels contain no test)."""
+    if capped:
+        limit = cap_ratio * r_min
+        if delta > limit:
+            return limit
+    return delta
+
+
+@njit(cache=True, inline="always")
 def _rotate_keep_length(hist, row, k, nx, ny, nz):
     """Project a history vector into the tangent plane of n and restore its length (in place)."""
     hx = hist[row, k]

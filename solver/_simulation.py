@@ -6,13 +6,27 @@ import math
 import time
 import warnings
 from dataclasses import asdict, dataclass
+from typing import Literal, get_args
 
 import numba
+import numba.core.event
 import numpy as np
 import pandas as pd
 
+import _validation as validate
+
 from . import _law, _neighbors, _regions, _step, config
-from ._flux import FluxPlane, FluxPlanes
+from ._flux import (
+    DISK,
+    FLUX_MODES,
+    POLYGON,
+    FluxPlane,
+    FluxPlanes,
+    FluxSurface,
+    FluxSurfaces,
+    polygon_frame,
+)
+from ._insertion import Inserter, Insertion, InsertionStats, place_batch
 from ._mesh_walls import Meshes
 from ._properties import (
     COHESION_MODELS,
@@ -35,6 +49,34 @@ _AXES = {"x": 0, "y": 1, "z": 2}
 #: first-call compile (or cache-load) seconds per law combination in this process
 COMPILE_SECONDS: dict = {}
 
+OverlapPolicy = Literal["stop", "warn", "cap"]
+OVERLAP_POLICIES = get_args(OverlapPolicy)
+
+
+class _CompileClock(numba.core.event.Listener):
+    """Seconds numba holds its compiler lock (compiling, or loading kernels from its disk cache)
+    while installed: the outermost acquisition of the re-entrant lock is timed, nested ones are
+    part of it. Calls of kernels that are already loaded never take the lock."""
+
+    def __init__(self):
+        self.seconds = 0.0
+        self._depth = 0
+        self._t0 = 0.0
+
+    def on_start(self, event):
+        if self._depth == 0:
+            self._t0 = time.perf_counter()
+        self._depth += 1
+
+    def on_end(self, event):
+        self._depth -= 1
+        if self._depth == 0:
+            self.seconds += time.perf_counter() - self._t0
+
+    def installed(self):
+        """Context manager: count while inside."""
+        return numba.core.event.install_listener("numba:compiler_lock", self)
+
 
 class SimulationError(RuntimeError):
     """A numerical failure of a run (overlap limit, NaN, history overflow), with advice."""
@@ -56,14 +98,17 @@ class Wall:
 
 @dataclass(frozen=True)
 class Outlet:
-    """Handle of an outlet region: particles whose centre enters it are deleted."""
+    """Handle of an outlet region: particles whose centre enters it are deleted (for the domain,
+    ``outside=True``: particles whose centre leaves it)."""
 
     index: int
     region: object
+    outside: bool = False
 
     def to_dict(self) -> dict:
-        """Index and region type."""
-        return {"index": self.index, "region": type(self.region).__name__}
+        """Index, region type and whether it deletes outside the region (the domain)."""
+        return {"index": self.index, "region": type(self.region).__name__,
+                "outside": self.outside}  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -78,13 +123,20 @@ class RunReport:
     wall_seconds : float
         Wall-clock time of the stepping, s (compile time excluded).
     compile_seconds : float
-        First-call compile or cache-load time of the kernels spent in this call, s.
+        Time numba spent compiling kernels or loading them from its disk cache in this call,
+        s: the engine's kernels (their first call in the process), the mesh walls' kernels at
+        their first load, and any compiled code a callback calls for the first time.
     rebuilds : int
         Neighbour-list rebuilds.
     deleted : int
-        Particles removed by outlets.
+        Particles removed by outlets and the domain.
     threads : int
     particle_steps_per_s : float
+        Particle-steps (the particles present at each step) per second of ``wall_seconds``.
+    inserted : int
+        Particles placed by rate insertions.
+    insertion_shortfall : int
+        Particles rate insertions were due to place and found no room for (dropped).
     """
 
     steps: int
@@ -95,6 +147,8 @@ class RunReport:
     deleted: int
     threads: int
     particle_steps_per_s: float
+    inserted: int = 0
+    insertion_shortfall: int = 0
 
     def to_dict(self) -> dict:
         """All fields as a plain dict."""
@@ -145,10 +199,19 @@ class Simulation:
         more than half the skin: a larger skin means fewer rebuilds (fast, dilute flows) and a
         longer list (dense, slow beds).
     overlap_stop : float, optional
-        Largest overlap / radius before a run stops with SimulationError, in (0, 1) (default
-        ``config.OVERLAP_STOP_RATIO``). Scenarios with kinematic walls that can wedge
-        coarse-grained particles transiently (screw conveyors) raise it and report the largest
-        overlap instead.
+        Largest overlap / radius the run accepts, in (0, 1) (default
+        ``config.OVERLAP_STOP_RATIO``); ``overlap_policy`` says what happens beyond it.
+        Scenarios with kinematic walls that can wedge coarse-grained particles transiently
+        (screw conveyors) raise it and report the largest overlap instead.
+    overlap_policy : {"stop", "warn", "cap"}
+        Beyond ``overlap_stop``: ``"stop"`` (default) raises SimulationError after the step
+        that passed it; ``"warn"`` warns once per run (the particle ids and the overlap) and
+        goes on; ``"cap"`` evaluates every contact law at an overlap of at most
+        ``overlap_stop`` x the (smaller) radius (the force stops growing; the positions are not
+        changed) and warns once per run when a contact passes it. After a stop the state is
+        consistent: the step that passed the limit is complete (time, step count, forces),
+        and ``run`` may be called again, e.g. after raising ``overlap_stop`` or changing
+        ``overlap_policy`` (both are settable attributes).
     track_dissipation : bool
         Count the energy dissipated in the contacts (:meth:`dissipated_energy`). Off by
         default: the accounting adds about a tenth to the contact time.
@@ -161,7 +224,7 @@ class Simulation:
     ValueError
         Unknown or duplicate materials, bad interaction keys, parameters the chosen models
         would ignore, bad gravity, dt, periodic bounds, skin_fraction, overlap_stop,
-        track_dissipation or wall_history_slots.
+        overlap_policy, track_dissipation or wall_history_slots.
     """
 
     def __init__(
@@ -177,14 +240,10 @@ class Simulation:
         overlap_stop=None,
         track_dissipation=False,
         wall_history_slots=None,
+        overlap_policy="stop",
     ):
-        if overlap_stop is None:
-            overlap_stop = config.OVERLAP_STOP_RATIO
-        if not (isinstance(overlap_stop, int | float) and 0.0 < overlap_stop < 1.0):
-            raise ValueError(
-                f"overlap_stop must be in (0, 1) (of the radius), got {overlap_stop!r}"
-            )
-        self.overlap_stop = float(overlap_stop)
+        self.overlap_stop = config.OVERLAP_STOP_RATIO if overlap_stop is None else overlap_stop
+        self.overlap_policy = overlap_policy
         if not isinstance(track_dissipation, bool):
             raise ValueError(f"track_dissipation must be True or False, got {track_dissipation!r}")
         self.track_dissipation = track_dissipation
@@ -210,7 +269,6 @@ class Simulation:
         self.rolling_model = rolling_model
         self.cohesion_model = cohesion_model
         self._codes = (_ROLLING_CODES[rolling_model], _COHESION_CODES[cohesion_model])
-        self._kernels = _step.KERNELS[self._codes]  # the law's kernels, picked once
         self._interactions = self._checked_interactions(interactions)
         nm = len(self._materials)
         self._prm = np.zeros((nm, nm), dtype=PAIR_DTYPE)
@@ -275,12 +333,18 @@ class Simulation:
         self._wall_table = no_walls()
         self._meshes = Meshes()
         self._flux = FluxPlanes()
-        # outlets
+        self._surfaces = FluxSurfaces()
+        # outlets (the domain is one), rate insertions, the mass balance per material
         self._outlets: list[Outlet] = []
         self._out_kind = np.zeros(0, dtype=np.int64)
         self._out_data = np.zeros((0, 10))
         self._out_mass: list[float] = []
         self._out_count: list[int] = []
+        self._out_by_material = np.zeros((0, nm, 2))  # outlet, material: count, mass (kg)
+        self._domain: Outlet | None = None
+        self._inserters: list[Inserter] = []
+        self._added = np.zeros((nm, 2))  # per material: count, mass (kg)
+        self._deleted_ids = np.zeros((nm, 2))
         # run state
         self.time = 0.0
         self.step_count = 0
@@ -293,6 +357,28 @@ class Simulation:
         self.rebuild_count = 0
 
     # ------------------------------------------------------------------ setup
+    @property
+    def overlap_stop(self) -> float:
+        """Largest overlap / radius the run accepts, in (0, 1); see ``overlap_policy``."""
+        return self._overlap_stop
+
+    @overlap_stop.setter
+    def overlap_stop(self, value):
+        if isinstance(value, bool) or not (isinstance(value, int | float) and 0.0 < value < 1.0):
+            raise ValueError(f"overlap_stop must be in (0, 1) (of the radius), got {value!r}")
+        self._overlap_stop = float(value)
+
+    @property
+    def overlap_policy(self) -> str:
+        """What a run does beyond ``overlap_stop``: "stop", "warn" or "cap" (class doc)."""
+        return self._overlap_policy
+
+    @overlap_policy.setter
+    def overlap_policy(self, value):
+        if value not in OVERLAP_POLICIES:
+            raise ValueError(f"overlap_policy must be one of {OVERLAP_POLICIES}, got {value!r}")
+        self._overlap_policy = value
+
     def _material_index(self, name, field="material"):
         if name not in self._mat_index:
             raise ValueError(
@@ -409,14 +495,26 @@ class Simulation:
         vel = vec("velocities", velocities)
         omg = vec("angular_velocities", angular_velocities)
         mi = self._material_index(material)
+        self._admit(mi, float(rad.min()) if k else None)
+        return self._append_particles(pos, rad, mi, vel, omg)
+
+    def _admit(self, mi, r_min):
+        """Resolve the pairs of particle material ``mi`` with every particle and wall material
+        and check a given dt against its smallest radius ``r_min`` (m; None: no particles)."""
         for other in self._particle_mats | {mi}:
             self._resolve(mi, other)
         for w in self._walls:
             self._resolve(mi, self._mat_index[w.material])
         if self._dt_user is not None:
-            self._check_dt(self._dt_user, extra=(mi, float(rad.min())) if k else None)
+            self._check_dt(self._dt_user, extra=None if r_min is None else (mi, r_min))
+
+    def _append_particles(self, pos, rad, mi, vel, omg, checked=False):
+        """Append k validated particles of material index ``mi`` (arrays as in
+        :meth:`add_particles`; ``checked``: placed clear of overlaps, no initial check).
+        Returns their ids."""
+        k = pos.shape[0]
         _neighbors.wrap_positions(pos, self._box_lo, self._period)
-        rho = self._materials[material].density
+        rho = list(self._materials.values())[mi].density
         mass = rho * 4.0 / 3.0 * math.pi * rad**3
         inertia = 0.4 * mass * rad**2
         ids = np.arange(self._next_id, self._next_id + k, dtype=np.int64)
@@ -434,13 +532,15 @@ class Simulation:
         self._mat = np.concatenate([self._mat, np.full(k, mi, dtype=np.int64)])
         self._pid = np.concatenate([self._pid, ids])
         self._origin = np.concatenate([self._origin, np.full(k, -1, dtype=np.int64)])
-        self._is_new = np.concatenate([self._is_new, np.ones(k, dtype=bool)])
+        self._is_new = np.concatenate([self._is_new, np.full(k, not checked, dtype=bool)])
         self._xref = np.concatenate([self._xref, pos])
         self._wkey = np.concatenate([self._wkey, np.full(k * self._n_slots, -1, dtype=np.int64)])
         self._whist = np.concatenate([self._whist, np.zeros((k * self._n_slots, _law.HIST_WIDTH))])
         if k:
             self._particle_mats.add(mi)
+        self._added[mi] += (k, float(mass.sum()))
         self._flux.on_add(k, self._pos, self._period)
+        self._surfaces.on_add(k)
         self._stale = True
         return ids
 
@@ -503,21 +603,66 @@ class Simulation:
             Handle for :meth:`outlet_mass` and :meth:`outlet_count`.
         """
         kind, data = region.encode()
-        out = Outlet(index=len(self._outlets), region=region)
+        return self._new_outlet(region, kind, data, outside=False)
+
+    def _new_outlet(self, region, kind, data, outside) -> Outlet:
+        out = Outlet(index=len(self._outlets), region=region, outside=outside)
         self._outlets.append(out)
         self._out_kind = np.append(self._out_kind, kind)
         self._out_data = np.vstack([self._out_data, data])
         self._out_mass.append(0.0)
         self._out_count.append(0)
+        nm = len(self._materials)
+        self._out_by_material = np.concatenate([self._out_by_material, np.zeros((1, nm, 2))])
         return out
 
-    def outlet_mass(self, outlet) -> float:
-        """Mass (kg) deleted by ``outlet`` so far."""
-        return self._out_mass[self._outlet_index(outlet)]
+    def set_domain(self, region) -> Outlet:
+        """Delete every particle whose centre leaves the box ``region``; its mass is counted.
 
-    def outlet_count(self, outlet) -> int:
-        """Number of particles deleted by ``outlet`` so far."""
-        return self._out_count[self._outlet_index(outlet)]
+        Along periodic axes the domain is unbounded (the box's bounds there are ignored).
+        Particles outside the box when it is set are deleted after the next step.
+
+        Parameters
+        ----------
+        region : solver.Box
+            The domain, m.
+
+        Returns
+        -------
+        Outlet
+            Handle (``outside=True``) for :meth:`outlet_mass` and :meth:`outlet_count`.
+
+        Raises
+        ------
+        ValueError
+            A region that is not a Box, or a domain already set.
+        """
+        from .regions import Box
+
+        if not isinstance(region, Box):
+            raise ValueError(f"region must be a solver.Box, got {type(region).__name__}")
+        if self._domain is not None:
+            raise ValueError(f"domain must be set once, got a second one ({region!r})")
+        _, data = region.encode()
+        for a in range(3):
+            if self._period[a] > 0:
+                data[a], data[a + 3] = -math.inf, math.inf
+        self._domain = self._new_outlet(region, _regions.OUTSIDE_BOX, data, outside=True)
+        return self._domain
+
+    def outlet_mass(self, outlet, material=None) -> float:
+        """Mass (kg) deleted by ``outlet`` (or the domain) so far; of ``material`` only if given."""
+        idx = self._outlet_index(outlet)
+        if material is None:
+            return self._out_mass[idx]
+        return float(self._out_by_material[idx, self._material_index(material), 1])
+
+    def outlet_count(self, outlet, material=None) -> int:
+        """Particles deleted by ``outlet`` (or the domain) so far, of ``material`` only if given."""
+        idx = self._outlet_index(outlet)
+        if material is None:
+            return self._out_count[idx]
+        return int(self._out_by_material[idx, self._material_index(material), 0])
 
     def _outlet_index(self, outlet):
         idx = outlet.index if isinstance(outlet, Outlet) else int(outlet)
@@ -525,17 +670,183 @@ class Simulation:
             raise ValueError(f"outlet must be one of this simulation's outlets, got {outlet!r}")
         return idx
 
+    def delete_particles(self, ids) -> float:
+        """Delete the particles with these ids (also from a :meth:`run` callback).
+
+        Parameters
+        ----------
+        ids : (k,) int
+            Stable ids (:attr:`ids`), each present once.
+
+        Returns
+        -------
+        float
+            Their mass, kg (also counted per material in :meth:`mass_balance`).
+
+        Raises
+        ------
+        ValueError
+            An id that is not present, or one given twice.
+        """
+        want = np.asarray(ids, dtype=np.int64).reshape(-1)
+        uniq, counts = np.unique(want, return_counts=True)
+        if (counts > 1).any():
+            raise ValueError(f"ids must be unique, got {int(uniq[counts > 1][0])} twice")
+        gone = np.isin(self._pid, want)
+        if int(gone.sum()) != want.size:
+            missing = np.setdiff1d(want, self._pid)
+            raise ValueError(f"ids must be present, got unknown id {int(missing[0])}")
+        mass = float(self._mass[gone].sum())
+        nm = len(self._materials)
+        self._deleted_ids[:, 0] += np.bincount(self._mat[gone], minlength=nm)
+        self._deleted_ids[:, 1] += np.bincount(
+            self._mat[gone], weights=self._mass[gone], minlength=nm
+        )
+        self._delete(gone)
+        self._stale = True
+        return mass
+
+    def _delete(self, gone):
+        """Remove the particles of the mask ``gone`` (engine order), banking their flux
+        crossings."""
+        self._flux.on_delete(gone, self._pos, self._period, self._mass)
+        self._surfaces.on_delete(gone, self._mass)
+        keep = np.nonzero(~gone)[0]
+        self._permute(keep)
+        self._xref = self._xref[keep]
+
+    def mass_balance(self) -> pd.DataFrame:
+        """Particles and mass per material: added, present and deleted.
+
+        Returns
+        -------
+        pandas.DataFrame
+            Index ``material``; columns added_count, added_mass (kg; :meth:`add_particles`,
+            :meth:`fill` and rate insertions), present_count, present_mass, outlet_count,
+            outlet_mass (outlets and the domain), deleted_ids_count, deleted_ids_mass
+            (:meth:`delete_particles`). Added = present + outlet + deleted_ids, exactly in
+            counts and to round-off in mass.
+        """
+        nm = len(self._materials)
+        present = np.zeros((nm, 2))
+        present[:, 0] = np.bincount(self._mat, minlength=nm)
+        present[:, 1] = np.bincount(self._mat, weights=self._mass, minlength=nm)
+        outlets = self._out_by_material.sum(axis=0) if self._outlets else np.zeros((nm, 2))
+        cols = {}
+        for name, table in (("added", self._added), ("present", present), ("outlet", outlets),
+                            ("deleted_ids", self._deleted_ids)):  # fmt: skip
+            cols[f"{name}_count"] = table[:, 0].astype(np.int64)
+            cols[f"{name}_mass"] = table[:, 1]
+        return pd.DataFrame(cols, index=pd.Index(list(self._materials), name="material"))
+
+    # -------------------------------------------------------------- insertion
+    def add_insertion(self, region, radius, material, *, count_rate=None, mass_rate=None,
+                      every, velocity=(0.0, 0.0, 0.0), seed=0, start=None,
+                      stop=None) -> Insertion:  # fmt: skip
+        """Insert particles into ``region`` at a rate, inside the step loop (as LIGGGHTS'
+        ``fix insert/rate/region``; see ``solver._insertion``).
+
+        Every ``every`` steps a batch worth rate x every x dt is placed where it fits: fully
+        inside the region, clear of the particles and of every plane and mesh wall. Particles
+        that find no room within ``config.INSERT_ATTEMPTS_PER_PARTICLE`` random positions are
+        dropped and counted as shortfall (:meth:`insertion_stats`, ``RunReport``).
+
+        Parameters
+        ----------
+        region : Box, Cylinder or Annulus
+            Where the particles go, m.
+        radius : float or (float, float)
+            One radius or the bounds of a uniform distribution, m.
+        material : str
+            Material name.
+        count_rate : float, optional
+            Particles per second (> 0). Exactly one of ``count_rate`` and ``mass_rate``.
+        mass_rate : float, optional
+            kg/s (> 0).
+        every : int
+            Steps between batches (>= 1).
+        velocity : (3,) float
+            Initial velocity, m/s.
+        seed : int
+            The same seed gives the same particles.
+        start : float, optional
+            Simulated time of the first batch, s (default: the next step).
+        stop : float, optional
+            No batch from this simulated time on, s (default: never).
+
+        Returns
+        -------
+        Insertion
+            Handle for :meth:`insertion_stats`.
+
+        Raises
+        ------
+        ValueError
+            Bad radius, rates, every, velocity, seed, start or stop, an unknown or unresolvable
+            material, or a given dt above the safe limit for these particles.
+        """
+        from .regions import Annulus, Box, Cylinder, radius_bounds
+
+        if not isinstance(region, Box | Cylinder | Annulus):
+            raise ValueError(
+                f"region must be a solver.Box, Cylinder or Annulus, got {type(region).__name__}"
+            )
+        r_min, r_max = radius_bounds(radius)
+        if (count_rate is None) == (mass_rate is None):
+            raise ValueError(
+                f"add_insertion needs exactly one of count_rate and mass_rate, got "
+                f"count_rate={count_rate!r}, mass_rate={mass_rate!r}"
+            )
+        if count_rate is not None:
+            rate = validate.positive("count_rate", count_rate, unit="particles/s")
+        else:
+            rate = validate.positive("mass_rate", mass_rate, unit="kg/s")
+        every = validate.positive_int("every", every)
+        vel = _vec3("velocity", velocity)
+        if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or seed < 0:
+            raise ValueError(f"seed must be an integer >= 0, got {seed!r}")
+        t0 = self.time if start is None else validate.finite("start", start)
+        if stop is not None and not validate.finite("stop", stop) > t0:
+            raise ValueError(f"stop must be > start ({t0:g} s), got {stop!r}")
+        mi = self._material_index(material)
+        lo, hi = region.bounds()
+        if np.any(hi - lo < 2.0 * r_max):
+            raise ValueError(
+                f"region must be wider than a particle (2 r_max = {2 * r_max:g} m) on every "
+                f"axis, got extents {tuple(np.round(hi - lo, 12))}"
+            )
+        self._admit(mi, r_min)
+        self._particle_mats.add(mi)
+        self._stale = True  # the next run's rebuild sizes the mesh bins for these particles
+        handle = Insertion(index=len(self._inserters), region=region, material=material)
+        self._inserters.append(
+            Inserter(handle, region, r_min, r_max, mi, self._materials[material].density, rate,
+                     mass_rate is not None, every, vel, int(seed), start, stop, self._period,
+                     self._box_lo)
+        )  # fmt: skip
+        return handle
+
+    def insertion_stats(self, insertion) -> InsertionStats:
+        """What ``insertion`` has inserted and failed to insert so far."""
+        idx = insertion.index if isinstance(insertion, Insertion) else -1
+        if not 0 <= idx < len(self._inserters):
+            raise ValueError(
+                f"insertion must be one of this simulation's insertions, got {insertion!r}"
+            )
+        return self._inserters[idx].stats()
+
     # --------------------------------------------------------------- numerics
     def rayleigh_time(self) -> float:
-        """Smallest Rayleigh time over the particles, s (inf without particles)."""
+        """Smallest Rayleigh time over the particles and the particles rate insertions will
+        add, s (inf without either)."""
         best = math.inf
-        names = list(self._materials)
+        mats = list(self._materials.values())
         for mi in self._particle_mats:
             sel = self._mat == mi
             if sel.any():
-                best = min(
-                    best, rayleigh_time(self._materials[names[mi]], float(self._rad[sel].min()))
-                )
+                best = min(best, rayleigh_time(mats[mi], float(self._rad[sel].min())))
+        for ins in self._inserters:
+            best = min(best, rayleigh_time(mats[ins.material], ins.r_min))
         return best
 
     def _check_dt(self, dt, extra=None):
@@ -594,7 +905,9 @@ class Simulation:
         """
         n = self._pos.shape[0]
         s = self._n_slots
-        if perm.shape[0] == n and n > 0:
+        if n == 0:
+            return
+        if perm.shape[0] == n:
             done = np.empty(n, dtype=np.uint8)
             for name in (*self._PER_PARTICLE, "_wkey", "_whist"):
                 a = getattr(self, name)
@@ -611,6 +924,14 @@ class Simulation:
                 self._whist.reshape(n, -1)[perm].reshape(k * s, self._whist.shape[1])
             )
         self._flux.on_permute(perm)
+        self._surfaces.on_permute(perm)
+
+    def _reach_radii(self):
+        """The radii the mesh bins must reach: the particles', and the largest a rate insertion
+        will add (the bins serve its overlap check before the particle exists)."""
+        if not self._inserters:
+            return self._rad
+        return np.append(self._rad, max(ins.r_max for ins in self._inserters))
 
     def _rebuild(self):
         cut_extra = self._cut_extra()
@@ -661,48 +982,74 @@ class Simulation:
         spill_base, in_start, in_row = _step.spill_layout(self._start, self._nbr, self._bounds)
         spill = np.zeros((in_row.shape[0], 6))
         self._bufs = _step.ForceBuffers(fb, tb, *wb, spill, spill_base, in_start, in_row)
-        self._meshes.on_rebuild(t, self._wall_table, self._rad, self._range_extra, self.time)
+        self._meshes.on_rebuild(t, self._wall_table, self._reach_radii(), self._range_extra,
+                                self.time)  # fmt: skip
+
+    def _overlaps(self, mask):
+        """The largest overlaps of the particles in ``mask`` (engine order): a list of
+        (ratio, reference, where) for the particle pairs, the mesh walls and each plane, in
+        that order; ratio is overlap / the smaller radius ("of the smaller radius") for pairs,
+        overlap / the radius ("of the radius") for walls."""
+        out = []
+        ratio, i, j = _neighbors.largest_new_overlap(
+            self._pos, self._rad, self._start, self._nbr, mask, self._period
+        )
+        if i >= 0:
+            where = f"between particles {int(self._pid[i])} and {int(self._pid[j])}"
+            out.append((ratio, "of the smaller radius", where))
+        ratio, k = self._meshes.initial_overlaps(
+            mask, self._pos, self._wall_table, self._rad, self._range_extra, self.time
+        )
+        if k >= 0:
+            where = f"between particle {int(self._pid[k])} and a mesh wall"
+            out.append((ratio, "of the radius", where))
+        table = self._wall_table
+        for w, wall in enumerate(self._walls):
+            if table.kind[w] != PLANE:
+                continue
+            d = (self._pos[mask] - table.point[w]) @ table.normal[w]
+            r = self._rad[mask]
+            ratio = np.where(d > -r, (r - d) / r, 0.0)
+            if ratio.size:
+                k = int(np.argmax(ratio))
+                where = f"between particle {int(self._pid[mask][k])} and wall {wall.name!r}"
+                out.append((float(ratio[k]), "of the radius", where))
+        return out
 
     def _check_initial_overlaps(self):
         new = self._is_new
         if not new.any():
             return
-        ratio, i, j = _neighbors.largest_new_overlap(
-            self._pos, self._rad, self._start, self._nbr, new, self._period
-        )
-        if ratio > config.INITIAL_OVERLAP_LIMIT:
-            raise ValueError(
-                f"initial overlap must be <= {config.INITIAL_OVERLAP_LIMIT:.0%} of the smaller "
-                f"radius, got {ratio:.3g} between particles {int(self._pid[i])} and "
-                f"{int(self._pid[j])}; place them further apart (e.g. with Simulation.fill)"
-            )
-        ratio, k = self._meshes.initial_overlaps(
-            new, self._pos, self._wall_table, self._rad, self._range_extra, self.time
-        )
-        if ratio > config.INITIAL_OVERLAP_LIMIT:
-            raise ValueError(
-                f"initial overlap must be <= {config.INITIAL_OVERLAP_LIMIT:.0%} of the radius, "
-                f"got {ratio:.3g} between particle {int(self._pid[k])} and a mesh wall"
-            )
-        table = self._wall_table
-        for w, wall in enumerate(self._walls):
-            if table.kind[w] != PLANE:
-                continue
-            d = (self._pos[new] - table.point[w]) @ table.normal[w]
-            r = self._rad[new]
-            ratio = np.where(d > -r, (r - d) / r, 0.0)
-            if ratio.size and ratio.max() > config.INITIAL_OVERLAP_LIMIT:
-                k = int(np.argmax(ratio))
+        limit = config.INITIAL_OVERLAP_LIMIT
+        for ratio, reference, where in self._overlaps(new):
+            if ratio > limit:
+                advice = (
+                    "; place them further apart (e.g. with Simulation.fill)"
+                    if where.startswith("between particles")
+                    else ""
+                )
                 raise ValueError(
-                    f"initial overlap must be <= {config.INITIAL_OVERLAP_LIMIT:.0%} of the radius, "
-                    f"got {ratio[k]:.3g} between particle {int(self._pid[new][k])} and wall "
-                    f"{wall.name!r}"
+                    f"initial overlap must be <= {limit:.0%} {reference}, got {ratio:.3g} {where}"
+                    f"{advice}"
                 )
         self._is_new[:] = False
 
+    def _prepare(self, dt):
+        """Neighbour list, initial-overlap check and forces of the current state (the start of
+        a run, or after a callback changed particles, walls or interactions)."""
+        self._rebuild()
+        self._check_initial_overlaps()
+        self._forces_only(dt)
+        self._stale = False
+
     # -------------------------------------------------------------------- run
     def _mesh_data(self):
-        return self._meshes.data(self._wall_table, self._rad, self._range_extra, self.time)
+        return self._meshes.data(self._wall_table, self._reach_radii(), self._range_extra,
+                                 self.time)  # fmt: skip
+
+    def _law_kernels(self):
+        """(advance, forces) entry points of this law, capped when the policy says so."""
+        return _step.KERNELS[(*self._codes, 1 if self.overlap_policy == "cap" else 0)]
 
     def _args_common(self):
         """The kernels' named groups: particle state, neighbour list, walls, mesh walls and
@@ -717,29 +1064,35 @@ class Simulation:
     def _forces_only(self, dt):
         state, nbl, walls, mesh_walls, wh = self._args_common()
         self._meshes.sync_omega(self.time, walls)
-        self._kernels[1](
+        self._law_kernels()[1](
             self._prm, state, self._frc, self._trq, nbl, walls, mesh_walls, wh, self._bufs,
             self._bounds, self._period, dt, self.gravity, float(np.linalg.norm(self.gravity)),
-            self._range_extra, self._run_stats,
+            self._range_extra, self.overlap_stop, self._run_stats,
         )  # fmt: skip
 
-    def _advance(self, nsteps, resume, dt):
+    def _advance(self, nsteps, resume, dt, stop_ratio, stop_after):
+        """Up to ``nsteps`` steps in one compiled call; ``stop_ratio`` the overlap ratio that
+        stops it, ``stop_after`` the step of the call that opens with an insertion (-1: none)."""
         self._mesh_data()
         self._meshes.before_advance(nsteps, dt, self.time, self._wall_table)
         state, nbl, walls, mesh_walls, wh = self._args_common()
-        result = self._kernels[0](
+        controls = _step.StepControls(
+            0.5 * self._skin, float(stop_ratio), self.overlap_stop, int(stop_after)
+        )
+        result = self._law_kernels()[0](
             int(nsteps), bool(resume), self._prm, state,
             self._inv_mass, self._inv_inertia, self._frc, self._trq, self._xref, nbl, walls,
             mesh_walls, wh, self._bufs, self._bounds, self._period, dt, self.gravity,
-            float(np.linalg.norm(self.gravity)), self._range_extra, 0.5 * self._skin,
-            self.overlap_stop, self._out_kind, self._out_data, self._run_stats,
+            float(np.linalg.norm(self.gravity)), self._range_extra, controls, self._out_kind,
+            self._out_data, self._surfaces.data(), self._run_stats,
         )  # fmt: skip
         self._meshes.after_advance()
         return result
 
     def _warm_up(self) -> float:
         """Compile (or load from the disk cache) this law's kernels once per process."""
-        key = self._codes
+        capped = self.overlap_policy == "cap"
+        key = (*self._codes, 1) if capped else self._codes
         if key in COMPILE_SECONDS:
             return 0.0
         t0 = time.perf_counter()
@@ -750,6 +1103,7 @@ class Simulation:
             gravity=(0.0, 0.0, -9.81),
             rolling_model=self.rolling_model,
             cohesion_model=self.cohesion_model,
+            overlap_policy=self.overlap_policy,
         )
         COMPILE_SECONDS[key] = math.nan  # no recursion
         tiny.add_particles([[0, 0, 1.5e-3], [0, 0, 3.6e-3]], 1e-3, m.name)
@@ -768,7 +1122,11 @@ class Simulation:
         duration : float
             s (>= 0).
         callback : callable, optional
-            ``callback(sim)`` after every ``every`` steps.
+            ``callback(sim)`` after every ``every`` steps. It may add particles, walls,
+            outlets, flux surfaces or rate insertions, delete particles or change the
+            interactions: the next step sees them (the neighbour list is rebuilt and the forces
+            of the current state evaluated, as at the start of a run). With ``dt=None`` a
+            callback may not add particles that would lower the time step.
         every : int
             Steps between callbacks (>= 1).
 
@@ -779,80 +1137,102 @@ class Simulation:
         Raises
         ------
         ValueError
-            Bad duration/every, dt above the safe limit, initial overlaps beyond the limit.
+            Bad duration/every, dt above the safe limit, initial overlaps beyond the limit,
+            particles added in a callback that lower the default time step.
         SimulationError
-            Overlap beyond ``overlap_stop``, a non-finite value, or full wall
+            Overlap beyond ``overlap_stop`` (with ``overlap_policy="stop"``; the state stays
+            consistent and ``run`` may be called again), a non-finite value, or full wall
             history slots (with advice).
         """
         if not (math.isfinite(duration) and duration >= 0):
             raise ValueError(f"duration must be >= 0 s, got {duration!r}")
         if int(every) != every or every < 1:
             raise ValueError(f"every must be an integer >= 1, got {every!r}")
-        every = int(every)
+        clock = _CompileClock()
+        with clock.installed():
+            return self._run(duration, callback, int(every), clock)
+
+    def _needs_prepare(self) -> bool:
+        bufs = self._bufs
+        return self._stale or bufs is None or bufs.force.shape[0] != numba.get_num_threads()
+
+    def _run(self, duration, callback, every, clock) -> RunReport:
         compile_s = self._warm_up()
+        c_warm = clock.seconds
         n = self._pos.shape[0]
         dt = self.dt
         if self._dt_user is not None:
             self._check_dt(dt)
-        nsteps = int(round(duration / dt)) if n else 0
-        if n == 0:
+        if n == 0 and not (self._inserters and self._insertion_pending(dt)):
             self.time += duration
             return RunReport(0, duration, 0.0, compile_s, 0, 0, numba.get_num_threads(), 0.0)
+        nsteps = int(round(duration / dt))
+        c0 = clock.seconds  # compile time from here on is taken out of the stepping time
         t0 = time.perf_counter()
         rebuilds0 = self.rebuild_count
-        deleted = 0
-        if (
-            self._stale
-            or self._bufs is None
-            or self._bufs.force.shape[0] != numba.get_num_threads()
-        ):
-            self._rebuild()
-            self._check_initial_overlaps()
-            self._forces_only(dt)
-            self._stale = False
+        deleted = inserted = shortfall = 0
+        particle_steps = 0
+        if self._needs_prepare():
+            self._prepare(dt)
         self._run_stats[3] = 0.0
-        warned = False
+        warned = policy_warned = False
+        stop_ratio = self.overlap_stop
         done = 0
         resume = False
-        free_run = max(1, config.PARTICLE_STEPS_PER_CALL // n)
+        free_run = max(1, config.PARTICLE_STEPS_PER_CALL // max(n, 1))
         while done < nsteps:
             if callback is None:
                 chunk = min(nsteps - done, free_run)
             else:
                 chunk = min(nsteps - done, every - (self.step_count % every))
-            steps, code = self._advance(chunk, resume, dt)
+            stop_after = self._insertion_offset(chunk, dt) if self._inserters else -1
+            n_now = self._pos.shape[0]
+            steps, code = self._advance(chunk, resume, dt, stop_ratio, stop_after)
             resume = False
             done += steps
             self.step_count += steps
             self.time += steps * dt
+            particle_steps += n_now * steps
             if not warned and self._run_stats[3] > config.OVERLAP_WARN_RATIO:
                 warnings.warn(
                     f"largest overlap {self._run_stats[3]:.2%} of the radius exceeds "
                     f"{config.OVERLAP_WARN_RATIO:.0%}; check dt, impact speeds and stiffness",
                     RuntimeWarning,
-                    stacklevel=2,
+                    stacklevel=3,
                 )
                 warned = True
-            if code == _step.NEED_REBUILD:
-                self._rebuild()
-                resume = True
-                continue
-            if code == _step.OUTLET_HIT:
-                deleted += self._apply_outlets()
-                if self._pos.shape[0] == 0:
+            if code in (_step.NEED_REBUILD, _step.OUTLET_HIT, _step.INSERT_DUE):
+                # mid-step: the drift of step `step_count` is done, its forces are not
+                if code == _step.OUTLET_HIT:
+                    deleted += self._apply_outlets()
+                added, short = self._insert_due(dt) if self._inserters else (0, 0)
+                inserted += added
+                shortfall += short
+                if added:
+                    free_run = min(free_run, self._free_run())
+                if self._pos.shape[0] == 0 and not self._insertion_pending(dt):
                     self.time += (nsteps - done) * dt
                     self.step_count += nsteps - done
                     done = nsteps
                     break
                 self._rebuild()
+                self._stale = False  # the particles just inserted are in the new list
                 resume = True
                 continue
             if code == _step.OVERLAP_LIMIT:
-                raise SimulationError(
-                    f"largest overlap {self._run_stats[2]:.2%} of the radius passed the limit "
-                    f"{self.overlap_stop:.0%} at t = {self.time:.6g} s; reduce dt "
-                    f"(now {dt:.3g} s), the impact speeds, or soften less"
-                )
+                if self.overlap_policy == "stop":
+                    raise SimulationError(
+                        f"largest overlap {self._run_stats[2]:.2%} of the radius "
+                        f"({self._worst_overlap()[2]}) passed the limit {self.overlap_stop:.0%} "
+                        f"at t = {self.time:.6g} s; reduce dt (now {dt:.3g} s), the impact "
+                        "speeds, or soften less. The state is consistent at the end of that "
+                        "step: run() may go on, e.g. with a larger overlap_stop or "
+                        "overlap_policy='warn' or 'cap'"
+                    )
+                if not policy_warned:
+                    self._warn_overlap(dt)
+                    policy_warned = True
+                stop_ratio = math.inf  # warned once: the loop no longer stops for it
             if code == _step.NONFINITE:
                 raise SimulationError(
                     f"non-finite force or velocity at t = {self.time:.6g} s; reduce dt "
@@ -871,18 +1251,89 @@ class Simulation:
                 )
             if callback is not None and self.step_count % every == 0:
                 callback(self)
-        wall = time.perf_counter() - t0
-        rate = n * done / wall if wall > 0 else 0.0
+                if self._needs_prepare():
+                    self._after_callback(dt)
+                    free_run = min(free_run, self._free_run())
+        wall = time.perf_counter() - t0 - (clock.seconds - c0)
         return RunReport(
             steps=done,
             simulated_time=done * dt,
             wall_seconds=wall,
-            compile_seconds=compile_s,
+            compile_seconds=compile_s + clock.seconds - c_warm,
             rebuilds=self.rebuild_count - rebuilds0,
             deleted=deleted,
             threads=numba.get_num_threads(),
-            particle_steps_per_s=rate,
+            particle_steps_per_s=particle_steps / wall if wall > 0 else 0.0,
+            inserted=inserted,
+            insertion_shortfall=shortfall,
         )
+
+    def _free_run(self) -> int:
+        return max(1, config.PARTICLE_STEPS_PER_CALL // max(self._pos.shape[0], 1))
+
+    def _after_callback(self, dt):
+        """A callback changed particles, walls or interactions: prepare the next step as a run
+        starts (the same time step: a lower default is refused)."""
+        if self._dt_user is None and self.dt < dt * (1.0 - 1e-12):
+            raise ValueError(
+                f"particles added in a callback must not lower the time step, got the default "
+                f"dt {self.dt:.3g} s below this run's {dt:.3g} s; give Simulation(dt=...) or "
+                "add them before run()"
+            )
+        self._prepare(dt)
+
+    def _worst_overlap(self):
+        """(ratio, reference, where) of the largest overlap of any particle (see _overlaps)."""
+        found = self._overlaps(np.ones(self._pos.shape[0], dtype=bool))
+        return max(found, key=lambda item: item[0]) if found else (0.0, "", "no contact")
+
+    def _warn_overlap(self, dt):
+        ratio, reference, where = self._worst_overlap()
+        effect = (
+            "the run goes on (overlap_policy='warn')"
+            if self.overlap_policy == "warn"
+            else "contact forces are evaluated at no more than that overlap (overlap_policy='cap')"
+        )
+        warnings.warn(
+            f"overlap {ratio:.2%} {reference} {where} passed overlap_stop "
+            f"{self.overlap_stop:.0%} at t = {self.time:.6g} s; {effect}. Check dt (now "
+            f"{dt:.3g} s), the impact speeds and the stiffness",
+            RuntimeWarning,
+            stacklevel=4,
+        )
+
+    def _insertion_offset(self, chunk, dt) -> int:
+        """The step of the next call (0 .. chunk - 1; 0 only when it does not resume a step)
+        whose opening drift is followed by an insertion, or -1."""
+        due = [e for e in (ins.schedule(self.step_count, self.time, dt) for ins in self._inserters)
+               if e >= 0]  # fmt: skip
+        if not due:
+            return -1
+        k = max(0, min(due) - self.step_count)
+        return k if k < chunk else -1
+
+    def _insertion_pending(self, dt) -> bool:
+        return any(ins.schedule(self.step_count, self.time, dt) >= 0 for ins in self._inserters)
+
+    def _insert_due(self, dt):
+        """Place the batches due at the step in progress (mid-step). Returns (inserted,
+        shortfall) particle counts."""
+        added = short = 0
+        for ins in self._inserters:
+            step = ins.schedule(self.step_count, self.time, dt)
+            if step < 0 or step > self.step_count:
+                continue
+            pos, rad, budget, pending, s_count, s_mass = place_batch(
+                ins.batch(dt), self._pos, self._rad, self._period, self._wall_table,
+                self._mesh_data(),
+            )  # fmt: skip
+            k = rad.shape[0]
+            self._append_particles(pos, rad, ins.material, np.tile(ins.velocity, (k, 1)),
+                                   np.zeros((k, 3)), checked=True)  # fmt: skip
+            ins.done(budget, pending, self._mass[self._mass.shape[0] - k :], s_count, s_mass)
+            added += k
+            short += s_count
+        return added, short
 
     def _apply_outlets(self) -> int:
         inside = np.full(self._pos.shape[0], -1, dtype=np.int64)
@@ -890,14 +1341,16 @@ class Simulation:
             hit = _mask_inside(self._out_kind[k], self._out_data[k], self._pos)
             inside[hit] = k
         gone = inside >= 0
-        self._flux.on_delete(gone, self._pos, self._period, self._mass)
+        nm = len(self._materials)
         for k in range(len(self._outlets)):
             sel = inside == k
             self._out_mass[k] += float(self._mass[sel].sum())
             self._out_count[k] += int(sel.sum())
-        keep = np.nonzero(~gone)[0]
-        self._permute(keep)
-        self._xref = self._xref[keep]
+            self._out_by_material[k, :, 0] += np.bincount(self._mat[sel], minlength=nm)
+            self._out_by_material[k, :, 1] += np.bincount(
+                self._mat[sel], weights=self._mass[sel], minlength=nm
+            )
+        self._delete(gone)
         return int(gone.sum())
 
     # ------------------------------------------------------------------ state
@@ -1209,12 +1662,110 @@ class Simulation:
             raise ValueError(f"normal must have non-zero length, got {tuple(normal)!r}")
         return self._flux.add(p, n / norm, self._pos, self._period)
 
+    def add_flux_disk(self, center, normal, radius, *, mode="net") -> FluxSurface:
+        """Count the mass crossing the disk of ``radius`` (m) about ``center`` (m) facing
+        ``normal``.
+
+        Parameters
+        ----------
+        center, normal : (3,) float
+            m; the positive direction (normalised).
+        radius : float
+            m (> 0).
+        mode : {"net", "once"}
+            ``"net"``: crossings along the normal count +1, against it -1; ``"once"``: each
+            particle counts once, the first time it crosses along the normal.
+
+        Returns
+        -------
+        FluxSurface
+            Handle for :meth:`flux_mass`, :meth:`flux_count` and :meth:`reset_flux`.
+
+        Raises
+        ------
+        ValueError
+            Non-finite center, zero normal, radius <= 0, an unknown mode, or a disk reaching
+            half a period or more from its centre along a periodic axis.
+
+        Notes
+        -----
+        A particle crosses when its centre's path over one step passes through the disk
+        (the boundary included), counted in the compiled step loop. Along periodic axes the
+        disk's periodic images count too.
+        """
+        c = _vec3("center", center)
+        n = self._unit_normal(normal)
+        r = validate.positive("radius", radius, unit="m")
+        extent = r * np.sqrt(np.clip(1.0 - n**2, 0.0, 1.0))
+        return self._add_surface(DISK, mode, c, n, r, np.zeros((0, 2)), extent, {"radius": r})
+
+    def add_flux_polygon(self, vertices, *, mode="net") -> FluxSurface:
+        """Count the mass crossing a planar polygon (convex or not).
+
+        Parameters
+        ----------
+        vertices : (k, 3) float
+            Corners in order, m (k >= 3, on one plane); the positive direction is the normal
+            by the right-hand rule of that order.
+        mode : {"net", "once"}
+            As :meth:`add_flux_disk`.
+
+        Returns
+        -------
+        FluxSurface
+
+        Raises
+        ------
+        ValueError
+            Fewer than 3 or non-finite corners, zero area, corners off one plane, an unknown
+            mode, or a polygon reaching half a period from its centre along a periodic axis.
+        """
+        center, normal, corners = polygon_frame(vertices)
+        arr = np.asarray(vertices, dtype=float)
+        extent = np.abs(arr - center).max(axis=0)
+        fields = {"vertices": tuple(map(tuple, arr))}
+        return self._add_surface(POLYGON, mode, center, normal, 0.0, corners, extent, fields)
+
+    def _unit_normal(self, normal):
+        n = _vec3("normal", normal)
+        norm = float(np.linalg.norm(n))
+        if norm == 0.0:
+            raise ValueError(f"normal must have non-zero length, got {tuple(normal)!r}")
+        return n / norm
+
+    def _add_surface(self, shape, mode, center, normal, radius, corners, extent, fields):
+        if mode not in FLUX_MODES:
+            raise ValueError(f"mode must be one of {FLUX_MODES}, got {mode!r}")
+        for a in range(3):
+            if self._period[a] > 0 and extent[a] >= 0.5 * self._period[a]:
+                raise ValueError(
+                    f"flux surface must reach less than half the period "
+                    f"({0.5 * self._period[a]:g} m) from its centre along periodic axis "
+                    f"{'xyz'[a]!r}, got {extent[a]:g} m"
+                )
+        return self._surfaces.add(shape, mode, center, normal, radius, corners, fields,
+                                  self._pos.shape[0])  # fmt: skip
+
     def flux_mass(self, flux) -> float:
-        """Signed mass (kg) through the flux plane since it was added or last reset."""
+        """Signed mass (kg) through the flux plane or surface since it was added or last reset
+        (for a ``"once"`` surface: the mass of the particles counted)."""
+        if isinstance(flux, FluxSurface):
+            return self._surfaces.mass(self._surfaces.index(flux), self._mass)
         return self._flux.mass(self._flux.index(flux), self._pos, self._period, self._mass)
 
+    def flux_count(self, flux) -> int:
+        """Signed number of particle crossings of the flux plane or surface since it was added
+        or last reset (for a ``"once"`` surface: the particles counted)."""
+        if isinstance(flux, FluxSurface):
+            return self._surfaces.crossings(self._surfaces.index(flux))
+        return self._flux.count(self._flux.index(flux), self._pos, self._period)
+
     def reset_flux(self, flux) -> None:
-        """Restart the count of :meth:`flux_mass` at zero."""
+        """Restart the count of :meth:`flux_mass` at zero (a ``"once"`` surface still never
+        counts a particle twice)."""
+        if isinstance(flux, FluxSurface):
+            self._surfaces.reset(self._surfaces.index(flux))
+            return
         self._flux.reset(self._flux.index(flux), self._pos, self._period)
 
     # -------------------------------------------------------------------- VTK

@@ -20,6 +20,7 @@ from collections import namedtuple
 import numpy as np
 from numba import literally, njit, prange
 
+from ._flux import count_crossings
 from ._law import (
     COH_ADHESION,
     COH_JKR,
@@ -28,6 +29,7 @@ from ._law import (
     H_TOUCH,
     ROLL_CONSTANT,
     ROLL_EPSD,
+    capped_overlap,
     contact_law_dissipation,
     interaction_range,
 )
@@ -73,6 +75,16 @@ ForceBuffers = namedtuple(
     ],
 )
 
+StepControls = namedtuple(
+    "StepControls",
+    [
+        "half_skin",  # float: displacement since the last rebuild that asks for one, m
+        "overlap_stop",  # float: largest overlap / radius before the loop stops (OVERLAP_LIMIT)
+        "cap_ratio",  # float: the overlap the law sees is at most this x the radius (capped laws)
+        "stop_after",  # int: stop (INSERT_DUE) after the drift that opens step k of the call; -1
+    ],
+)
+
 # stats columns per chunk
 S_PAIR_CONTACTS = 0
 S_WALL_CONTACTS = 1
@@ -90,12 +102,13 @@ OVERLAP_LIMIT = 3
 NONFINITE = 4
 WALL_SLOTS_FULL = 5
 MESH_CAPACITY_FULL = 6
+INSERT_DUE = 7
 
 
 @njit(cache=True)
 def _pair_forces_chunk(
-    rolling, cohesion, prm, pos, vel, omg, rad, mass, inertia, mat, start, nbr, hist,
-    period, fb, tb, spill, slot0, t, lo, hi, dt, g_mag, range_extra,
+    rolling, cohesion, capped, prm, pos, vel, omg, rad, mass, inertia, mat, start, nbr, hist,
+    period, fb, tb, spill, slot0, t, lo, hi, dt, g_mag, range_extra, cap_ratio,
 ):  # fmt: skip
     ncont = 0
     max_ovl = 0.0
@@ -159,7 +172,9 @@ def _pair_forces_chunk(
             ij = inertia[j] + mj * a_j * a_j
             i_eff = ii * ij / (ii + ij)
             touching, fx, fy, fz, mx, my, mz, de = contact_law_dissipation(
-                rolling, cohesion, p, nx, ny, nz, delta, r_eff, m_eff, i_eff, min(mi, mj),
+                rolling, cohesion, p, nx, ny, nz,
+                capped_overlap(capped, cap_ratio, delta, min(ri, rj)), r_eff, m_eff, i_eff,
+                min(mi, mj),
                 vx, vy, vz, omg[i, 0] - omg[j, 0], omg[i, 1] - omg[j, 1],
                 omg[i, 2] - omg[j, 2], hist, e, dt, g_mag,
             )  # fmt: skip
@@ -206,8 +221,8 @@ def _pair_forces_chunk(
 
 @njit(cache=True, parallel=True)
 def compute_forces(
-    rolling, cohesion, prm, state, nbl, walls, meshes, triangles, hits, fields, wall_hist, bufs,
-    bounds, period, dt, g_mag, range_extra,
+    rolling, cohesion, capped, prm, state, nbl, walls, meshes, triangles, hits, fields,
+    wall_hist, bufs, bounds, period, dt, g_mag, range_extra, cap_ratio,
 ):  # fmt: skip
     """Contact forces and torques of one step into the thread buffers (see module doc).
 
@@ -215,6 +230,9 @@ def compute_forces(
     ----------
     rolling, cohesion : int
         Law slots (compile-time constants).
+    capped : int
+        1: the law sees overlaps of at most ``cap_ratio`` x the (smaller) radius (compile-time
+        constant; 0 compiles no test).
     prm : (n_mat, n_mat) PAIR_DTYPE
         Pair parameters.
     state : ParticleState
@@ -234,9 +252,12 @@ def compute_forces(
         Period per axis, m (0: not periodic).
     dt, g_mag, range_extra : float
         Time step (s), |gravity| (m/s2), largest cohesive interaction range (m).
+    cap_ratio : float
+        Overlap cap / radius of capped laws.
     """
     rolling = literally(rolling)
     cohesion = literally(cohesion)
+    capped = literally(capped)
     pos, vel, omg, rad, mass, inertia, mat = state
     start, nbr, hist = nbl
     fb, tb, wfb, wtb, stats = bufs.force, bufs.torque, bufs.wall_force, bufs.wall_torque, bufs.stats
@@ -252,17 +273,19 @@ def compute_forces(
         wfb[t, :, :] = 0.0
         wtb[t, :, :] = 0.0
         npair, max_ovl, dis = _pair_forces_chunk(
-            rolling, cohesion, prm, pos, vel, omg, rad, mass, inertia, mat, start, nbr, hist,
-            period, fb, tb, spill, spill_base[t], t, lo, hi, dt, g_mag, range_extra,
+            rolling, cohesion, capped, prm, pos, vel, omg, rad, mass, inertia, mat, start, nbr,
+            hist, period, fb, tb, spill, spill_base[t], t, lo, hi, dt, g_mag, range_extra,
+            cap_ratio,
         )  # fmt: skip
         nwall, status, wovl, wdis = walls_chunk(
-            rolling, cohesion, prm, walls, state, wall_hist, n_slots, bufs, t, lo, hi, dt, g_mag,
+            rolling, cohesion, capped, prm, walls, state, wall_hist, n_slots, bufs, t, lo, hi,
+            dt, g_mag, cap_ratio,
         )  # fmt: skip
         if wovl > max_ovl:
             max_ovl = wovl
         nmesh, mstatus, movl, mdis = mesh_walls_chunk(
-            rolling, cohesion, prm, walls, meshes, triangles, hits, fields, state, wall_hist,
-            n_slots, bufs, t, lo, hi, dt, g_mag,
+            rolling, cohesion, capped, prm, walls, meshes, triangles, hits, fields, state,
+            wall_hist, n_slots, bufs, t, lo, hi, dt, g_mag, cap_ratio,
         )  # fmt: skip
         nwall += nmesh
         if movl > max_ovl:
@@ -400,10 +423,11 @@ def reduce_and_kick(state, inv_mass, inv_inertia, frc, trq, bufs, bounds, gravit
 
 
 @njit(cache=True, parallel=True)
-def kick_drift(state, inv_mass, inv_inertia, frc, trq, xref, bounds, dt, out_kind, out_data,
-               chunk_disp2, chunk_outlet):  # fmt: skip
+def kick_drift(state, inv_mass, inv_inertia, frc, trq, xref, bounds, period, dt, out_kind,
+               out_data, surfaces, chunk_disp2, chunk_outlet):  # fmt: skip
     """Half kick with the last forces, drift positions by a full step; per chunk the largest
-    squared displacement since the last rebuild and whether a particle entered an outlet."""
+    squared displacement since the last rebuild and whether a particle entered an outlet; the
+    crossings of the flux surfaces (``solver._flux.count_crossings``)."""
     pos, vel, omg, rad, mass, inertia, mat = state
     half_dt = 0.5 * dt
     n_chunks = bounds.shape[0] - 1
@@ -411,6 +435,9 @@ def kick_drift(state, inv_mass, inv_inertia, frc, trq, xref, bounds, dt, out_kin
         best = 0.0
         hit = 0
         for i in range(bounds[t], bounds[t + 1]):
+            x0 = pos[i, 0]
+            y0 = pos[i, 1]
+            z0 = pos[i, 2]
             d2 = 0.0
             for a in range(3):
                 vel[i, a] += half_dt * frc[i, a] * inv_mass[i]
@@ -420,6 +447,7 @@ def kick_drift(state, inv_mass, inv_inertia, frc, trq, xref, bounds, dt, out_kin
                 d2 += d * d
             if d2 > best:
                 best = d2
+            count_crossings(surfaces, i, x0, y0, z0, pos[i, 0], pos[i, 1], pos[i, 2], period)
             for k in range(out_kind.shape[0]):
                 if inside_region(out_kind[k], out_data[k], pos[i, 0], pos[i, 1], pos[i, 2]):
                     hit = 1
@@ -428,14 +456,15 @@ def kick_drift(state, inv_mass, inv_inertia, frc, trq, xref, bounds, dt, out_kin
 
 
 @njit(cache=True, parallel=True)
-def finish_and_drift(state, inv_mass, inv_inertia, frc, trq, xref, bufs, bounds, gravity, dt,
-                     drift, out_kind, out_data, chunk_disp2, chunk_outlet):  # fmt: skip
+def finish_and_drift(state, inv_mass, inv_inertia, frc, trq, xref, bufs, bounds, period,
+                     gravity, dt, drift, out_kind, out_data, surfaces, chunk_disp2,
+                     chunk_outlet):  # fmt: skip
     """End of a step and, when ``drift``, the first half of the next one, in one pass.
 
     Per particle: total force and torque (:func:`_total_load`), the closing half kick; then,
     when ``drift``, the opening half kick of the next step with the same forces and the full
-    drift, with the largest squared displacement since the last rebuild and whether a particle
-    entered an outlet per chunk (as :func:`kick_drift`).
+    drift, with the largest squared displacement since the last rebuild, whether a particle
+    entered an outlet per chunk and the crossings of the flux surfaces (as :func:`kick_drift`).
     """
     pos, vel, omg, rad, mass, inertia, mat = state
     stats = bufs.stats
@@ -470,12 +499,16 @@ def finish_and_drift(state, inv_mass, inv_inertia, frc, trq, xref, bufs, bounds,
                 wx += b * mx
                 wy += b * my
                 wz += b * mz
-                x = pos[i, 0] + dt * vx
-                y = pos[i, 1] + dt * vy
-                z = pos[i, 2] + dt * vz
+                x0 = pos[i, 0]
+                y0 = pos[i, 1]
+                z0 = pos[i, 2]
+                x = x0 + dt * vx
+                y = y0 + dt * vy
+                z = z0 + dt * vz
                 pos[i, 0] = x
                 pos[i, 1] = y
                 pos[i, 2] = z
+                count_crossings(surfaces, i, x0, y0, z0, x, y, z, period)
                 dx = x - xref[i, 0]
                 dy = y - xref[i, 1]
                 dz = z - xref[i, 2]
@@ -498,19 +531,21 @@ def finish_and_drift(state, inv_mass, inv_inertia, frc, trq, xref, bufs, bounds,
 
 @njit(cache=True)
 def advance(
-    rolling, cohesion, nsteps, resume, prm, state, inv_mass, inv_inertia, frc, trq, xref,
-    nbl, walls, mesh_walls, wall_hist, bufs, bounds, period, dt, gravity, g_mag, range_extra,
-    half_skin, overlap_stop, out_kind, out_data, run_stats,
+    rolling, cohesion, capped, nsteps, resume, prm, state, inv_mass, inv_inertia, frc, trq,
+    xref, nbl, walls, mesh_walls, wall_hist, bufs, bounds, period, dt, gravity, g_mag,
+    range_extra, controls, out_kind, out_data, surfaces, run_stats,
 ):  # fmt: skip
     """Advance up to ``nsteps`` velocity-Verlet steps inside one compiled loop.
 
     Stops early, mid-step (after the drift, before the forces), when a particle has moved more
-    than half the skin since the last rebuild (``NEED_REBUILD``) or entered an outlet
-    (``OUTLET_HIT``); the caller rebuilds and calls again with ``resume=True``, which completes
-    that step. Stops after a step whose largest overlap passes ``overlap_stop``
-    (``OVERLAP_LIMIT``), that produced a non-finite value (``NONFINITE``) or ran out of wall
-    history slots (``WALL_SLOTS_FULL``). The closing half kick of a step and the opening half
-    kick and drift of the next run as one parallel pass (:func:`finish_and_drift`).
+    than half the skin since the last rebuild (``NEED_REBUILD``), entered an outlet
+    (``OUTLET_HIT``), or when the drift that opens step ``controls.stop_after`` of this call is
+    done (``INSERT_DUE``: particles are to be inserted); the caller rebuilds and calls again with
+    ``resume=True``, which completes that step. Stops after a step whose largest overlap passes
+    ``controls.overlap_stop`` (``OVERLAP_LIMIT``), that produced a non-finite value
+    (``NONFINITE``) or ran out of wall history slots (``WALL_SLOTS_FULL``). The closing half
+    kick of a step and the opening half kick and drift of the next run as one parallel pass
+    (:func:`finish_and_drift`).
 
     Returns
     -------
@@ -528,6 +563,8 @@ def advance(
     """
     rolling = literally(rolling)
     cohesion = literally(cohesion)
+    capped = literally(capped)
+    half_skin, overlap_stop, cap_ratio, stop_after = controls
     n_chunks = bounds.shape[0] - 1
     chunk_disp2 = np.zeros(n_chunks)
     chunk_outlet = np.zeros(n_chunks, dtype=np.int64)
@@ -536,16 +573,19 @@ def advance(
     meshes, triangles, hits, fields = mesh_walls
     half_skin2 = half_skin * half_skin
     if nsteps > 0 and not resume:
-        kick_drift(state, inv_mass, inv_inertia, frc, trq, xref, bounds, dt, out_kind,
-                   out_data, chunk_disp2, chunk_outlet)  # fmt: skip
+        kick_drift(state, inv_mass, inv_inertia, frc, trq, xref, bounds, period, dt, out_kind,
+                   out_data, surfaces, chunk_disp2, chunk_outlet)  # fmt: skip
         advance_meshes(walls, meshes, 0, dt)
         if chunk_disp2.max() > half_skin2:
             return 0, NEED_REBUILD
         if chunk_outlet.max() > 0:
             return 0, OUTLET_HIT
+        if stop_after == 0:
+            return 0, INSERT_DUE
     for s in range(nsteps):
-        compute_forces(rolling, cohesion, prm, state, nbl, walls, meshes, triangles, hits,
-                       fields, wall_hist, bufs, bounds, period, dt, g_mag, range_extra)  # fmt: skip
+        compute_forces(rolling, cohesion, capped, prm, state, nbl, walls, meshes, triangles,
+                       hits, fields, wall_hist, bufs, bounds, period, dt, g_mag, range_extra,
+                       cap_ratio)  # fmt: skip
         npair = 0.0
         nwall = 0.0
         ovl = 0.0
@@ -559,8 +599,9 @@ def advance(
             full = max(full, stats[t, S_OVERFLOW])
         stop = full > 0 or ovl > overlap_stop
         drift = s + 1 < nsteps and not stop
-        finish_and_drift(state, inv_mass, inv_inertia, frc, trq, xref, bufs, bounds, gravity,
-                         dt, drift, out_kind, out_data, chunk_disp2, chunk_outlet)  # fmt: skip
+        finish_and_drift(state, inv_mass, inv_inertia, frc, trq, xref, bufs, bounds, period,
+                         gravity, dt, drift, out_kind, out_data, surfaces, chunk_disp2,
+                         chunk_outlet)  # fmt: skip
         bad = 0.0
         for t in range(n_chunks):
             bad = max(bad, stats[t, S_NONFINITE])
@@ -592,23 +633,27 @@ def advance(
                 return s + 1, NEED_REBUILD
             if chunk_outlet.max() > 0:
                 return s + 1, OUTLET_HIT
+            if s + 1 == stop_after:
+                return s + 1, INSERT_DUE
     return nsteps, DONE
 
 
 @njit(cache=True)
 def forces_only(
-    rolling, cohesion, prm, state, frc, trq, nbl, walls, mesh_walls, wall_hist, bufs, bounds,
-    period, dt, gravity, g_mag, range_extra, run_stats,
+    rolling, cohesion, capped, prm, state, frc, trq, nbl, walls, mesh_walls, wall_hist, bufs,
+    bounds, period, dt, gravity, g_mag, range_extra, cap_ratio, run_stats,
 ):  # fmt: skip
     """Evaluate forces for the current state without moving anything (start of a run)."""
     rolling = literally(rolling)
     cohesion = literally(cohesion)
+    capped = literally(capped)
     wfb, wtb, stats = bufs.wall_force, bufs.wall_torque, bufs.stats
     wall_force, wall_torque = walls.force, walls.torque
     meshes, triangles, hits, fields = mesh_walls
     n_chunks = bounds.shape[0] - 1
-    compute_forces(rolling, cohesion, prm, state, nbl, walls, meshes, triangles, hits, fields,
-                   wall_hist, bufs, bounds, period, dt, g_mag, range_extra)  # fmt: skip
+    compute_forces(rolling, cohesion, capped, prm, state, nbl, walls, meshes, triangles, hits,
+                   fields, wall_hist, bufs, bounds, period, dt, g_mag, range_extra,
+                   cap_ratio)  # fmt: skip
     reduce_and_kick(state, state.mass, state.mass, frc, trq, bufs, bounds, gravity, 0.0)
     npair = 0.0
     nwall = 0.0
@@ -632,42 +677,44 @@ def forces_only(
     run_stats[3] = max(run_stats[3], ovl)
 
 
-def _law_kernels(rolling, cohesion):
+def _law_kernels(rolling, cohesion, capped):
     """The compiled (advance, forces_only) entry points of one law combination.
 
-    The slot codes are constants of the closures, so each pair compiles kernels specialised for
-    its law (once, cached on disk: numba keys the cache entries of a closure by the values it
-    closes over), and calls from Python dispatch without re-typing literal arguments.
+    The slot codes and the overlap cap are constants of the closures, so each combination
+    compiles kernels specialised for its law (once, on first use, cached on disk: numba keys
+    the cache entries of a closure by the values it closes over), and calls from Python
+    dispatch without re-typing literal arguments.
     """
 
     @njit(cache=True)
     def advance_law(
         nsteps, resume, prm, state, inv_mass, inv_inertia, frc, trq, xref, nbl, walls,
-        mesh_walls, wall_hist, bufs, bounds, period, dt, gravity, g_mag, range_extra, half_skin,
-        overlap_stop, out_kind, out_data, run_stats,
+        mesh_walls, wall_hist, bufs, bounds, period, dt, gravity, g_mag, range_extra, controls,
+        out_kind, out_data, surfaces, run_stats,
     ):  # fmt: skip
         return advance(
-            rolling, cohesion, nsteps, resume, prm, state, inv_mass, inv_inertia, frc, trq,
-            xref, nbl, walls, mesh_walls, wall_hist, bufs, bounds, period, dt, gravity, g_mag,
-            range_extra, half_skin, overlap_stop, out_kind, out_data, run_stats,
+            rolling, cohesion, capped, nsteps, resume, prm, state, inv_mass, inv_inertia, frc,
+            trq, xref, nbl, walls, mesh_walls, wall_hist, bufs, bounds, period, dt, gravity,
+            g_mag, range_extra, controls, out_kind, out_data, surfaces, run_stats,
         )  # fmt: skip
 
     @njit(cache=True)
     def forces_law(
         prm, state, frc, trq, nbl, walls, mesh_walls, wall_hist, bufs, bounds, period, dt,
-        gravity, g_mag, range_extra, run_stats,
+        gravity, g_mag, range_extra, cap_ratio, run_stats,
     ):  # fmt: skip
         return forces_only(
-            rolling, cohesion, prm, state, frc, trq, nbl, walls, mesh_walls, wall_hist, bufs,
-            bounds, period, dt, gravity, g_mag, range_extra, run_stats,
+            rolling, cohesion, capped, prm, state, frc, trq, nbl, walls, mesh_walls, wall_hist,
+            bufs, bounds, period, dt, gravity, g_mag, range_extra, cap_ratio, run_stats,
         )  # fmt: skip
 
     return advance_law, forces_law
 
 
-#: (rolling code, cohesion code) -> (advance entry point, forces entry point)
+#: (rolling code, cohesion code, capped 0/1) -> (advance entry point, forces entry point)
 KERNELS = {
-    (rolling, cohesion): _law_kernels(rolling, cohesion)
+    (rolling, cohesion, capped): _law_kernels(rolling, cohesion, capped)
     for rolling in (ROLL_CONSTANT, ROLL_EPSD)
     for cohesion in (COH_NONE, COH_JKR, COH_ADHESION)
+    for capped in (0, 1)
 }

@@ -63,6 +63,11 @@ MAX_CELLS_PER_PARTICLE = 8
 #: Attempts per particle of random sequential addition when filling a region.
 FILL_MAX_ATTEMPTS_PER_PARTICLE = 2000
 
+#: Random positions tried per particle of a rate-insertion batch before it counts as shortfall
+#: (LIGGGHTS' ``fix insert`` default ``maxattempt``): in a free region nearly every particle
+#: fits at the first tries, and a region that is nearly full is better reported than searched.
+INSERT_ATTEMPTS_PER_PARTICLE = 50
+
 #: Mesh walls (solver._mesh_walls). Triangle bins are built for the largest particle radius
 #: times (1 + margin) and rebuilt only when a larger particle arrives; 5 % leaves room for a
 #: slightly larger particle without a rebuild at negligible cost in candidates.

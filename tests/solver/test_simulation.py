@@ -543,3 +543,83 @@ def test_angle_of_repose_rises_with_rolling_friction():
     print(f"angle of repose: mu_r 0.02 -> {low:.1f} deg, mu_r 0.3 -> {high:.1f} deg")
     assert high > low + 5.0
     assert 10.0 < low < 45.0
+
+
+# ---------------------------------------------------------- changes inside a run's callback
+def test_a_particle_added_in_a_callback_falls_freely_within_the_same_run():
+    mats, inter = _basic()
+    g, dt, z0 = 9.81, 1e-5, 0.02
+    sim = Simulation(mats, inter, gravity=(0, 0, -g), dt=dt)
+    sim.add_plane((0, 0, 0), (0, 0, 1), "m")
+    sim.add_particles([[0.05, 0.0, 0.0011]], 0.001, "m")  # one already resting near the floor
+    added = {}
+
+    def cb(s):
+        if s.step_count == 500:
+            added["id"] = int(s.add_particles([[0.0, 0.0, z0]], 0.001, "m")[0])
+            added["t0"] = s.time
+
+    sim.run(0.05, callback=cb, every=100)
+    t = sim.time - added["t0"]
+    k = int(np.flatnonzero(sim.ids == added["id"])[0])
+    # velocity Verlet is exact for a constant force: z(t) = z0 - g t^2 / 2 to round-off
+    assert t > 0.04
+    assert sim.positions[k, 2] == pytest.approx(z0 - 0.5 * g * t * t, abs=1e-12)
+    assert sim.velocities[k, 2] == pytest.approx(-g * t, abs=1e-12)
+
+
+def test_a_callback_may_not_lower_the_default_time_step():
+    mats, inter = _basic()
+    sim = Simulation(mats, inter, gravity=(0, 0, -9.81))
+    sim.add_particles([[0.0, 0.0, 0.01]], 0.001, "m")
+
+    def cb(s):
+        s.add_particles([[0.01, 0.0, 0.01]], 0.0002, "m")
+
+    with pytest.raises(ValueError, match="particles added in a callback must not lower the time"):
+        sim.run(20 * sim.dt, callback=cb, every=10)
+
+
+# ------------------------------------------------------------- deletion and the mass balance
+def test_domain_and_id_deletions_balance_the_mass_inserted_per_material():
+    heavy = Material("heavy", density=7000.0, youngs_modulus=1e7, poisson_ratio=0.3)
+    light = Material("light", density=1200.0, youngs_modulus=1e7, poisson_ratio=0.3)
+    inter = {(a, b): Interaction(0.5, 0.3) for a in ("heavy", "light") for b in ("heavy", "light")}
+    # tilted: the bed slides along +x, out of the domain's end
+    sim = Simulation([heavy, light], inter, gravity=(4.0, 0.0, -9.81), dt=1e-5,
+                     periodic={"y": (0.0, 0.03)})  # fmt: skip
+    sim.add_plane((0, 0, 0), (0, 0, 1), "heavy")
+    sim.fill(Box((0.0, 0.0, 0.001), (0.018, 0.03, 0.01)), 0.001, "light", count=40, seed=1)
+    src = Box((0.0, 0.0, 0.03), (0.018, 0.03, 0.04))
+    sim.add_insertion(src, 0.001, "heavy", count_rate=4000.0, every=250, seed=2)
+    sim.add_insertion(src, (0.0008, 0.001), "light", mass_rate=0.02, every=250, seed=3,
+                      velocity=(0.4, 0.0, 0.0))  # fmt: skip
+    # the domain ends at x = 0.02; along the periodic y it is unbounded
+    domain = sim.set_domain(Box((-0.01, 1.0, -0.01), (0.02, 2.0, 0.05)))
+    deleted = []
+
+    def cb(s):
+        lowest = s.ids[np.argsort(s.positions[:, 2])[:3]]
+        deleted.append(s.delete_particles(lowest))
+
+    report = sim.run(0.1, callback=cb, every=2000)
+    book = sim.mass_balance()
+    assert report.deleted == sim.outlet_count(domain) > 0
+    assert book.outlet_count.sum() == sim.outlet_count(domain)
+    assert book.deleted_ids_count.sum() == 15 and sum(deleted) > 0
+    np.testing.assert_array_equal(
+        book.added_count, book.present_count + book.outlet_count + book.deleted_ids_count
+    )
+    np.testing.assert_allclose(
+        book.added_mass, book.present_mass + book.outlet_mass + book.deleted_ids_mass, rtol=1e-12
+    )
+    assert book.deleted_ids_mass.sum() == pytest.approx(sum(deleted), rel=1e-12)
+    for name in ("heavy", "light"):
+        assert sim.outlet_mass(domain, name) == pytest.approx(book.outlet_mass[name], rel=1e-12)
+        assert book.outlet_count[name] > 0  # both phases left through the domain's end
+    pos = sim.positions
+    assert pos[:, 0].max() <= 0.02 + 1e-3  # within a step of the domain's end at most
+    with pytest.raises(ValueError, match="ids must be present, got unknown id 999999"):
+        sim.delete_particles([999999])
+    with pytest.raises(ValueError, match="domain must be set once"):
+        sim.set_domain(Box((0, 0, 0), (1, 1, 1)))
