@@ -39,7 +39,7 @@ def lattice(sites_xy: int) -> np.ndarray:
 
 def build(sites_xy: int = 30, seed: int = 12345):
     """The benchmark Simulation (not yet run)."""
-    from solver import Interaction, Material, Simulation
+    from screwdoe.solver import Interaction, Material, Simulation
 
     bead = Material("bead", density=2500.0, youngs_modulus=1e7, poisson_ratio=0.3)
     floor = Material("floor", density=2500.0, youngs_modulus=1e7, poisson_ratio=0.3)
@@ -114,7 +114,7 @@ def main(argv=None) -> int:
 
     import numba
 
-    from solver._simulation import COMPILE_SECONDS
+    from screwdoe.solver._simulation import COMPILE_SECONDS
 
     numba.set_num_threads(args.threads)
     warnings.simplefilter("ignore", RuntimeWarning)  # the 1 % overlap notice while the bed lands

@@ -28,7 +28,7 @@ import warnings
 
 
 def _case(args):
-    from geometry import ScrewConveyor
+    from screwdoe.geometry import ScrewConveyor
 
     return ScrewConveyor(
         screw_diameter=0.0775,
@@ -41,7 +41,7 @@ def _case(args):
 
 
 def _run(conveyor, fidelity, args, **extra):
-    from solver import materials, simulate_conveyor
+    from screwdoe.solver import materials, simulate_conveyor
 
     t0 = time.perf_counter()
     c0 = time.process_time()
@@ -116,7 +116,7 @@ def main(argv=None) -> int:
     if not (args.stiffness or args.truncation):
         print(json.dumps(_run(conveyor, args.fidelity, args, **extra)))
         return 0
-    from solver import _fidelity
+    from screwdoe.solver import _fidelity
 
     quick = _fidelity.get(args.fidelity)
     paper = _fidelity.get("paper")

@@ -40,7 +40,7 @@ def floor_mesh(period: float, cells: int = 32):
 
 def build(sites_xy: int, floor: str, seed: int = 12345):
     """The bed of benchmarks.bed.build with a plane or a mesh floor (not yet run)."""
-    from solver import Interaction, Material, Simulation
+    from screwdoe.solver import Interaction, Material, Simulation
 
     bead = Material("bead", density=2500.0, youngs_modulus=1e7, poisson_ratio=0.3)
     ground = Material("floor", density=2500.0, youngs_modulus=1e7, poisson_ratio=0.3)

@@ -1,4 +1,4 @@
-"""Latency of surrogate.runtime predictions (the controller path), per call.
+"""Latency of screwdoe.surrogate.runtime predictions (the controller path), per call.
 
 Fits a five-factor quadratic (21 coefficients) to the seed 004 Table 2 design with a synthetic
 noisy response (latency does not depend on the values), saves it, loads it with the numpy-only
@@ -40,7 +40,7 @@ def main(argv=None) -> int:
     parser.add_argument("--repeats", type=int, default=7, help="repeats (7)")
     args = parser.parse_args(argv)
 
-    from surrogate import FactorCoding, ResponseSurface, runtime
+    from screwdoe.surrogate import FactorCoding, ResponseSurface, runtime
 
     X = np.array(_TABLE2)
     rng = np.random.default_rng(0)
@@ -73,7 +73,7 @@ def main(argv=None) -> int:
     )
     print(f"runtime.interval (prediction, 95%): best {min(iv):.2f} us/call")
 
-    from surrogate import GaussianProcess
+    from screwdoe.surrogate import GaussianProcess
 
     gp = GaussianProcess("matern", n_restarts=0).fit(data, "mass_flow_tph", factors)
     with tempfile.TemporaryDirectory() as tmp:

@@ -208,7 +208,7 @@ def central_composite(
     --------
     Seed 004 Table 2 (27 runs):
 
-    >>> from doe import Factor, central_composite
+    >>> from screwdoe.doe import Factor, central_composite
     >>> fs = [Factor("N", 150, 250, "rpm"), Factor("clearance", 2, 10, "mm"),
     ...       Factor("D_screw", 70, 85, "mm"), Factor("D_shaft", 20, 35, "mm"),
     ...       Factor("pitch", 75, 90, "mm")]

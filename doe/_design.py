@@ -432,7 +432,7 @@ class Design:
         Parameters
         ----------
         model : {"linear", "interaction", "quadratic", "cubic"} or sequence of str
-            Standard model or term names (:func:`doe.model_terms`).
+            Standard model or term names (:func:`screwdoe.doe.model_terms`).
         units : {"range", "coded", "natural"}
             Units of the factor values (default: factor coding, the geometry as run).
 
@@ -443,7 +443,7 @@ class Design:
         return _quality.model_matrix(self.points(units)[self._order()], self.factor_names, model)
 
     def vif(self, model="quadratic", *, units: Units = "range") -> pd.Series:
-        """Variance inflation factor of each model term (see :func:`doe._quality.vif`).
+        """Variance inflation factor of each model term (see :func:`screwdoe.doe._quality.vif`).
 
         Raises
         ------

@@ -164,11 +164,11 @@ def as_factors(factors, *, minimum: int = 1, field: str = "factors") -> tuple[Fa
         items = tuple(factors)
     except TypeError:
         raise ValueError(
-            f"{field} must be a sequence of doe.Factor or a count, got {factors!r}"
+            f"{field} must be a sequence of screwdoe.doe.Factor or a count, got {factors!r}"
         ) from None
     for item in items:
         if not isinstance(item, Factor):
-            raise ValueError(f"{field} must contain doe.Factor objects, got {item!r}")
+            raise ValueError(f"{field} must contain screwdoe.doe.Factor objects, got {item!r}")
     if len(items) < minimum:
         raise ValueError(f"{field} must number at least {minimum}, got {len(items)}")
     names = [f.name for f in items]

@@ -23,7 +23,7 @@ def model_matrix(points, factor_names: Sequence[str], model) -> pd.DataFrame:
     factor_names : sequence of str
         Names of the k columns.
     model : {"linear", "interaction", "quadratic", "cubic"} or sequence of str
-        A standard model or explicit term names (see :func:`doe.model_terms`).
+        A standard model or explicit term names (see :func:`screwdoe.doe.model_terms`).
 
     Returns
     -------

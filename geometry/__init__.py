@@ -7,18 +7,22 @@ in the cross-section (a U-trough opens towards +z); gravity is tilted later by t
 (`ScrewConveyor.gravity`). All quantities are SI.
 """
 
-from geometry._capacity import INCLINATION_FACTOR_TABLE, inclination_factor, theoretical_mass_flow
-from geometry._conveyor import GeometryExport, GeometrySummary, ScrewConveyor
-from geometry._hopper import Hopper, ResolvedHopper, hopper_walls, housing_with_opening
-from geometry._mesh import REGIONS, MeshResolution
-from geometry._power_standard import (
+from screwdoe.geometry._capacity import (
+    INCLINATION_FACTOR_TABLE,
+    inclination_factor,
+    theoretical_mass_flow,
+)
+from screwdoe.geometry._conveyor import GeometryExport, GeometrySummary, ScrewConveyor
+from screwdoe.geometry._hopper import Hopper, ResolvedHopper, hopper_walls, housing_with_opening
+from screwdoe.geometry._mesh import REGIONS, MeshResolution
+from screwdoe.geometry._power_standard import (
     NO_LOAD_POWER_COEFFICIENT,
     POWER_PLAUSIBILITY_BAND,
     PROGRESS_RESISTANCE_CLASSES,
     StandardPower,
     din15262_power,
 )
-from geometry._sections import HOUSINGS, FreeSpace, Housing, free_space, helicoid_area
+from screwdoe.geometry._sections import HOUSINGS, FreeSpace, Housing, free_space, helicoid_area
 
 __all__ = [
     "HOUSINGS",

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-import _validation as _validate
+import screwdoe._validation as _validate
 
 #: Inclination correction factor C of the classical screw conveyor capacity formula
 #: Q = (pi/4)(D^2 - d^2) * S * n * rho * phi * C, as pairs (inclination in degrees, C).

@@ -20,9 +20,9 @@ import numpy as np
 import pandas as pd
 import trimesh
 
-import _validation as _validate
-from geometry import _capacity, _config, _hopper, _mesh, _sections
-from geometry._sections import FreeSpace, Housing
+import screwdoe._validation as _validate
+from screwdoe.geometry import _capacity, _config, _hopper, _mesh, _sections
+from screwdoe.geometry._sections import FreeSpace, Housing
 
 MESH_PARTS: tuple[str, ...] = ("flight", "shaft", "screw", "housing")
 
@@ -47,7 +47,7 @@ class ScrewConveyor:
         length and is cut square by the planes x = 0 and x = length.
     flight_thickness : float, optional
         Flight thickness measured along the axis, m (default 2 mm, see
-        `geometry._config.DEFAULT_FLIGHT_THICKNESS`).
+        `screwdoe.geometry._config.DEFAULT_FLIGHT_THICKNESS`).
     housing : {"tube", "u-trough"}, optional
         Housing shape (default "tube").
     inclination_deg : float, optional
@@ -57,10 +57,10 @@ class ScrewConveyor:
         radius (the trough is then as deep below the axis as its sides are tall above it).
     mesh_tolerance : float, optional
         Largest deviation of the meshes from the true surfaces as a fraction of D, in
-        (0, 0.05]; default 0.005 (0.5% of D, `geometry._config.DEFAULT_MESH_TOLERANCE`).
+        (0, 0.05]; default 0.005 (0.5% of D, `screwdoe.geometry._config.DEFAULT_MESH_TOLERANCE`).
     segments_per_turn : int, optional
         Explicit helix/circle sampling per turn; must meet `mesh_tolerance`. Default: the
-        coarsest that does, and at least 48 (`geometry._config.MIN_SEGMENTS_PER_TURN`).
+        coarsest that does, and at least 48 (`screwdoe.geometry._config.MIN_SEGMENTS_PER_TURN`).
 
     Raises
     ------
@@ -242,7 +242,7 @@ class ScrewConveyor:
         return faces + bands + ends
 
     def inclination_factor(self) -> float:
-        """Capacity factor C for this inclination from `geometry.INCLINATION_FACTOR_TABLE`.
+        """Capacity factor C for this inclination from `screwdoe.geometry.INCLINATION_FACTOR_TABLE`.
 
         Raises
         ------
@@ -269,7 +269,7 @@ class ScrewConveyor:
         fill : float, optional
             Filling degree of the swept area, in (0, 1].
         inclination_factor : float, optional
-            C in (0, 1]; default from the inclination via `geometry.inclination_factor`
+            C in (0, 1]; default from the inclination via `screwdoe.geometry.inclination_factor`
             (1 at 0 deg, 0.9 at 5, 0.8 at 10, 0.7 at 15, 0.65 at 20 deg, linear in between).
 
         Returns
@@ -574,7 +574,7 @@ class ScrewConveyor:
         speed_rpm, bulk_density, fill, inclination_factor : optional
             As for `summary`.
         hopper : Hopper, optional
-            A feed hopper over the inlet (`geometry.Hopper`).
+            A feed hopper over the inlet (`screwdoe.geometry.Hopper`).
 
         Returns
         -------

@@ -27,8 +27,8 @@ from dataclasses import asdict, dataclass
 import numpy as np
 import trimesh
 
-from _validation import finite, positive
-from geometry import _config, _mesh
+from screwdoe._validation import finite, positive
+from screwdoe.geometry import _config, _mesh
 
 #: Region code of the hopper wall triangles in ``mesh.face_attributes["region"]``.
 HOPPER_REGION = _mesh.REGIONS["hopper"]
@@ -56,7 +56,7 @@ class Hopper:
         at the edge; particles larger than the clearance are wedged into it (the descending
         rim drags them down). A ledge at least one particle diameter (plus its margin) wider
         than that gap leaves no place where a particle touches both rim and wall. None: chosen
-        by whoever knows the particle size (a simulation: `solver._conveyor_inlet.
+        by whoever knows the particle size (a simulation: `screwdoe.solver._conveyor_inlet.
         default_ledge`); the geometry alone takes 0.
     """
 

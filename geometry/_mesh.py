@@ -19,7 +19,7 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from geometry import _config
+from screwdoe.geometry import _config
 
 #: Surface region of every triangle, in ``mesh.face_attributes["region"]``.
 #: "face_plus_x" is the flight face whose outward normal points towards +x: under the conveying

@@ -45,7 +45,7 @@ method (CE Schneckenflügel, "Calculations for conveying screws") gives 2-4 for 
 4-8 for vertical screw conveyors: the classes hold for horizontal and gently inclined screws,
 steep ones take more. Materials not named in the tables are classed by flowability and
 abrasiveness; which class a material gets is our reading and is stated where it is assigned
-(``solver.materials``).
+(``screwdoe.solver.materials``).
 
 The plausibility band
 ---------------------
@@ -64,7 +64,7 @@ from __future__ import annotations
 import math
 from dataclasses import asdict, dataclass
 
-import _validation as _validate
+import screwdoe._validation as _validate
 
 #: Standard gravity, m/s2 (the references' 367 = 3600 / 9.81 is the same to 0.03 %).
 STANDARD_GRAVITY = 9.80665
@@ -157,7 +157,7 @@ def din15262_power(
 
     ``P_H = lambda m_dot g L``, ``P_N = 50 W/m2 * D L``, ``P_St = m_dot g L sin(theta)``; the
     formulas, coefficients and their sources are in the module docstring
-    (:mod:`geometry._power_standard`).
+    (:mod:`screwdoe.geometry._power_standard`).
 
     Parameters
     ----------

@@ -8,7 +8,7 @@ from typing import Literal, get_args
 
 import pandas as pd
 
-import _validation as _validate
+import screwdoe._validation as _validate
 
 Housing = Literal["tube", "u-trough"]
 """Housing shapes: a closed round tube, or a U-trough open upward (+z)."""

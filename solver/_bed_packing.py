@@ -1,7 +1,7 @@
 """Packing of a settled bed in a periodic screw section, measured as the pour test measures a
 poured bed.
 
-The pour test (:func:`solver.bulk_tests.poured_bulk_density`) takes the solid fraction of a
+The pour test (:func:`screwdoe.solver.bulk_tests.poured_bulk_density`) takes the solid fraction of a
 slab in a laterally periodic box, away from the floor and from the free surface, where neither
 the ordered layer at a wall nor the loose top layer biases it. A screw channel a few parcels
 deep has no region several diameters from every wall, so the control volume here is the free
@@ -30,7 +30,7 @@ from dataclasses import asdict, dataclass
 import numpy as np
 from scipy.spatial import cKDTree
 
-from solver import _conveyor_fill
+from screwdoe.solver import _conveyor_fill
 
 #: Random points drawn over the section's bounding box. 2e5 points leave a sampling error of
 #: about 0.2 % on the solid fraction of a quick seed 002 bed (about 60,000 in the control
@@ -83,7 +83,7 @@ def measure(positions, radii, densities, conveyor, *, angle: float, period: floa
         Sphere centres, m (x wrapped into [0, period)).
     radii, densities : (n,) float
         m and kg/m3 (solid density of each sphere).
-    conveyor : geometry.ScrewConveyor
+    conveyor : screwdoe.geometry.ScrewConveyor
     angle : float
         Rotation of the screw about +x, rad.
     period : float

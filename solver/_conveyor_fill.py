@@ -45,7 +45,7 @@ def flight_distance(points, conveyor, angle: float, radius=0.0) -> np.ndarray:
     ----------
     points : (k, 3) float
         World points, m.
-    conveyor : geometry.ScrewConveyor
+    conveyor : screwdoe.geometry.ScrewConveyor
     angle : float
         Rotation of the screw about +x since t = 0, rad.
     radius : float or (k,) float
@@ -187,7 +187,7 @@ def place(
 
     Parameters
     ----------
-    conveyor : geometry.ScrewConveyor
+    conveyor : screwdoe.geometry.ScrewConveyor
     count : int
         Spheres wanted (fewer are returned when the free space is full).
     radii_by_phase : sequence of float

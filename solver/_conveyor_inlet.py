@@ -7,17 +7,17 @@ between feed chunks (a full inlet without overburden). ``"fed"``: the same pitch
 and the column are topped up to the bulk density, the inlet pitch first and the column's lowest
 free places next, so the column stays full to its head and the inlet carries the overburden of
 a full hopper. Top-up insertion happens between compiled run chunks (``FEED_CHUNKS_PER_
-REVOLUTION`` of them per revolution, solver.conveyor).
+REVOLUTION`` of them per revolution, screwdoe.solver.conveyor).
 
 Placement in the column uses the same jittered lattice and overlap checks as the fill
-(solver._conveyor_fill), on sites above the housing's opening edge inside the column.
+(screwdoe.solver._conveyor_fill), on sites above the housing's opening edge inside the column.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from solver import _conveyor_fill
+from screwdoe.solver import _conveyor_fill
 
 INLETS = ("hopper", "flooded", "fed")
 
@@ -54,12 +54,12 @@ def run_hopper(hopper, conveyor, parcel_diameter: float):
     `default_ledge` for the run's largest parcel diameter, m."""
     import dataclasses
 
-    from geometry import Hopper
+    from screwdoe.geometry import Hopper
 
     if hopper is None:
         hopper = Hopper(head=DEFAULT_HEAD_DIAMETERS * conveyor.housing_inner_diameter, ledge=None)
     if not isinstance(hopper, Hopper):
-        raise ValueError(f"hopper must be a geometry.Hopper, got {type(hopper).__name__}")
+        raise ValueError(f"hopper must be a screwdoe.geometry.Hopper, got {type(hopper).__name__}")
     if hopper.ledge is None:
         hopper = dataclasses.replace(hopper, ledge=default_ledge(conveyor, parcel_diameter))
     return hopper

@@ -7,7 +7,7 @@ The net mass is exact as long as no particle moves half a period between samples
 that disappear between samples (deleted at an outlet downstream of the section) count as having
 crossed if they were still upstream.
 
-`reduce_window` applies the steady-state criterion of :mod:`solver._steady_state` to
+`reduce_window` applies the steady-state criterion of :mod:`screwdoe.solver._steady_state` to
 per-revolution batch values of several signals at once: the MSER truncation point of each
 steering signal (mass flow, torque, and in full mode the hold-up), the largest of them starts
 the common steady window, and every response is averaged over that same window with its
@@ -27,7 +27,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from solver._steady_state import MIN_STEADY_BATCHES, mser_truncation, trend_drifting
+from screwdoe.solver._steady_state import MIN_STEADY_BATCHES, mser_truncation, trend_drifting
 
 
 class SectionCounter:
@@ -168,7 +168,7 @@ def bed_kinematics(positions, velocities, masses, omega: float, pitch: float):
 
 
 def drifting(values) -> tuple[int, bool]:
-    """(MSER truncation point, drifting) of one batch series (see solver._steady_state)."""
+    """(MSER truncation point, drifting) of one batch series (see screwdoe.solver._steady_state)."""
     values = np.asarray(values, dtype=float)
     n = len(values)
     if n == 0:
@@ -209,7 +209,7 @@ class PowerComparison:
 
     Attributes
     ----------
-    standard : geometry.StandardPower or None
+    standard : screwdoe.geometry.StandardPower or None
         The standard's terms at the simulated mass flow (None when the mass flow is not > 0:
         the standard sizes a conveyor that conveys).
     material_stderr : float
@@ -217,7 +217,7 @@ class PowerComparison:
     ratio : float
         Simulated power / (P_H + P_St) (NaN without a standard estimate).
     band : (float, float)
-        The accepted ratio, ``geometry.POWER_PLAUSIBILITY_BAND``.
+        The accepted ratio, ``screwdoe.geometry.POWER_PLAUSIBILITY_BAND``.
     """
 
     standard: object
@@ -280,7 +280,7 @@ def compare_power_with_standard(
     -------
     PowerComparison
     """
-    from geometry import POWER_PLAUSIBILITY_BAND, din15262_power
+    from screwdoe.geometry import POWER_PLAUSIBILITY_BAND, din15262_power
 
     band = tuple(POWER_PLAUSIBILITY_BAND)
     if not (np.isfinite(mass_flow) and mass_flow > 0.0):

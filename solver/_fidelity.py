@@ -31,7 +31,7 @@ Stiffness, never above the material's own modulus: ``paper`` follows Lommen et a
 applied it (particle shear modulus 1e8 Pa, the softest that left bulk resistance unchanged).
 The other presets soften to the modulus whose Hertz peak overlap in a particle-particle impact
 at the characteristic velocity ``v_c = max(omega R, sqrt(2 g h))`` is ``overlap_ratio`` of the
-radius (:func:`solver._scaling.reduced_youngs_modulus`).
+radius (:func:`screwdoe.solver._scaling.reduced_youngs_modulus`).
 
 Time step: ``rayleigh_fraction`` of the Rayleigh time of the scaled, softened particles. At the
 engine's 15 % restitution comes out about 2 % low, so ``paper`` takes 10 %; the others take
@@ -39,7 +39,7 @@ engine's 15 % restitution comes out about 2 % low, so ``paper`` takes 10 %; the 
 
 Duration: whole revolutions, at least ``min_revolutions``; the run stops as soon as mass flow
 and torque are steady (MSER truncation of per-revolution batch means,
-:mod:`solver._steady_state`) with ``window_revolutions`` in the steady window, and at
+:mod:`screwdoe.solver._steady_state`) with ``window_revolutions`` in the steady window, and at
 ``max_revolutions`` or ``max_simulated_time`` at the latest (flagged not steady). Samples:
 ``samples_per_revolution``.
 
@@ -48,7 +48,7 @@ when no free site is left it settles for ``settle_time`` and the pour resumes, a
 ``fill_rounds`` times (the ``"frictionless"`` procedure: lattice rounds settled without friction,
 friction back for one more ``settle_time``). In full mode particles are placed on a jittered
 lattice from the bottom up, settled with friction for ``settle_time`` and topped up, at most
-``fill_rounds`` times (solver.conveyor).
+``fill_rounds`` times (screwdoe.solver.conveyor).
 
 Meshes: all presets but ``paper`` use DEM-resolution copies of the screw and housing meshes
 (:func:`mesh_conveyor`: a helix segment about ``mesh_edge_diameters`` parcel diameters long,
@@ -71,7 +71,7 @@ import math
 from dataclasses import asdict, dataclass
 from typing import Literal
 
-from solver import _scaling
+from screwdoe.solver import _scaling
 
 FidelityName = Literal["smoke", "quick", "fine", "paper"]
 
@@ -421,7 +421,7 @@ def mesh_conveyor(conveyor, segments_per_turn: int | None):
     """The conveyor whose meshes the engine uses: a DEM-resolution copy or itself."""
     if segments_per_turn is None or segments_per_turn >= conveyor.mesh_resolution.segments_per_turn:
         return conveyor
-    from geometry import _config
+    from screwdoe.geometry import _config
 
     return dataclasses.replace(
         conveyor, mesh_tolerance=_config.MAX_MESH_TOLERANCE, segments_per_turn=segments_per_turn
@@ -449,8 +449,8 @@ def resolve(preset: Fidelity, conveyor, material, speed_rpm: float) -> ResolvedF
     Parameters
     ----------
     preset : Fidelity
-    conveyor : geometry.ScrewConveyor
-    material : solver.materials.BulkMaterial
+    conveyor : screwdoe.geometry.ScrewConveyor
+    material : screwdoe.solver.materials.BulkMaterial
     speed_rpm : float
         > 0.
 

@@ -1,4 +1,4 @@
-"""Flux planes and finite flux surfaces of a :class:`solver.Simulation`.
+"""Flux planes and finite flux surfaces of a :class:`screwdoe.solver.Simulation`.
 
 **Flux planes** (infinite): signed mass crossing planes along exact paths.
 
@@ -12,7 +12,7 @@ exact for any back-and-forth path, and a periodic wrap is never a crossing.
 **Flux surfaces** (finite: a disk or a planar polygon): a particle crosses one when the segment
 its centre moves along in one drift of the time step passes through the surface, so they are
 counted in the compiled step (:func:`count_crossings`, called from the drift of
-``solver._step``): each particle keeps one counter per surface, changed only by the thread
+``screwdoe.solver._step``): each particle keeps one counter per surface, changed only by the thread
 that moves it. ``"net"`` counts +1 along the normal and -1 against it; ``"once"`` sets the
 counter to 1 at the particle's first crossing along the normal and never changes it again. The
 mass is the sum of mass x (counter - counter at the last reset), plus the banked counts of

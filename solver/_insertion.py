@@ -34,7 +34,7 @@ from ._walls import PLANE
 Batch = namedtuple(
     "Batch",
     [
-        "kind",  # int: region kind (solver._regions)
+        "kind",  # int: region kind (screwdoe.solver._regions)
         "data",  # (10,) float: region data
         "lo",  # (3,) float: region bounding box, m
         "hi",  # (3,) float, m
@@ -87,8 +87,8 @@ def place_batch(batch, pos, rad, period, walls, mesh_walls):
         Their radii, m.
     period : (3,) float
         Period per axis, m (0: not periodic).
-    walls : solver._walls.Walls
-    mesh_walls : solver._mesh_kernels.MeshWalls
+    walls : screwdoe.solver._walls.Walls
+    mesh_walls : screwdoe.solver._mesh_kernels.MeshWalls
         Bins for spheres up to ``batch.r_max`` at least.
 
     Returns

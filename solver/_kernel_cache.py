@@ -53,6 +53,26 @@ def kernel_cache_dir() -> Path:
     return user_cache_root() / "screwdoe" / "numba"
 
 
+def namespace_neutral(source: bytes) -> bytes:
+    """Python source as it read before the packages moved under the ``screwdoe`` namespace,
+    for the source digests: the ``screwdoe.`` prefix dropped (``from screwdoe.solver import x``
+    -> ``from solver import x``, ``from screwdoe import doe`` -> ``import doe``). The move
+    changed no code, so it changes no digest where it changed no line but the names."""
+    import re
+
+    package = rb"(?:_validation|geometry|solver|doe|surrogate|studies)"
+
+    def bare_imports(m):  # from screwdoe import doe, studies -> import doe / import studies
+        return b"\n".join(m.group(1) + b"import " + n.strip() for n in m.group(2).split(b","))
+
+    source = re.sub(
+        rb"(?m)^([ \t]*)from screwdoe import (" + package + rb"(?:, " + package + rb")*)$",
+        bare_imports,
+        source,
+    )
+    return re.sub(rb"(?<![\w.])screwdoe\.(?=" + package + rb"\b)", b"", source)
+
+
 def source_digest(*package_dirs: Path) -> str:
     """12 hex digits of SHA-256 over the ``*.py`` files under ``package_dirs`` (their paths
     relative to each directory's parent, and their bytes), in sorted order."""
@@ -61,7 +81,7 @@ def source_digest(*package_dirs: Path) -> str:
         root = Path(root)
         for path in sorted(root.rglob("*.py")):
             digest.update(path.relative_to(root.parent).as_posix().encode())
-            digest.update(path.read_bytes())
+            digest.update(namespace_neutral(path.read_bytes()))
     return digest.hexdigest()[:12]
 
 

@@ -15,7 +15,7 @@ cells of 0.5 / 1 / 1.5 reach give 10.5 / 13.3 / 16.2 candidates and 273 / 324 / 
 sphere on the floor, for 539k / 85k / 47k registrations. The size grows if the grid would
 exceed MAX_CELLS.
 
-Queries: `solver._triangles.contacts_kernel(positions, radii, begin, end, grid, mesh, out,
+Queries: `screwdoe.solver._triangles.contacts_kernel(positions, radii, begin, end, grid, mesh, out,
 capacity, counts)` with a `MeshGrid`, or `contacts_parallel` over prange chunks.
 
 Periodic meshes: when the topology is periodic along an axis (period [lo, hi)), queries also
@@ -32,7 +32,7 @@ import numba
 import numpy as np
 from numba import njit, prange
 
-from solver._triangles import (
+from screwdoe.solver._triangles import (
     MeshContacts,
     MeshTopology,
     contacts_kernel,

@@ -2,8 +2,8 @@
 
 Every mesh wall of a simulation is concatenated into one :class:`MeshWalls`: per-mesh frames,
 bins and scratch rows (:class:`MeshSet`, global triangle ids, each mesh in its body frame), the
-triangles of all meshes (``solver._triangles.MeshArrays``), a raw-contact buffer
-(``solver._triangles.ContactBuffer``) and the per-thread triangle fields
+triangles of all meshes (``screwdoe.solver._triangles.MeshArrays``), a raw-contact buffer
+(``screwdoe.solver._triangles.ContactBuffer``) and the per-thread triangle fields
 (``solver._wall_fields.WallFieldBuffers``), so the compiled kernels have one signature whatever
 the number of meshes. Parallel regions take its four flat parts as separate arguments (numba's
 parfors take flat tuples only).
@@ -161,9 +161,9 @@ def mesh_walls_chunk(rolling, cohesion, capped, prm, walls, ms, mesh, out, field
     """All mesh-wall contacts of particles lo .. hi - 1 into the buffers of chunk t.
 
     ``ms``, ``mesh``, ``out``, ``fields`` are the four parts of :class:`MeshWalls`; ``walls``
-    the ``solver._walls.Walls`` table, ``state`` the ``ParticleState``, ``wall_hist`` the
+    the ``screwdoe.solver._walls.Walls`` table, ``state`` the ``ParticleState``, ``wall_hist`` the
     ``WallHistory`` and ``bufs`` the ``ForceBuffers`` of the engine; ``capped`` and ``cap_ratio``
-    as in ``solver._walls.wall_contact``.
+    as in ``screwdoe.solver._walls.wall_contact``.
 
     Particles go through in blocks of ``config.MESH_BLOCK`` (scratch rows t * MESH_BLOCK
     onwards belong to chunk t). Returns (contacts, status, largest overlap ratio, energy

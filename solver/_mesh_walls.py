@@ -7,7 +7,7 @@ the thread count or the particle reach change), the per-thread field buffers wit
 averaging windows, and the mesh files of the VTK output. The simulation hands it what it needs
 at each hook (particle radii, time, thread count, the wall table whose angular velocities it
 sets); it reads nothing of the simulation itself. The compiled kernels are in
-``solver._mesh_kernels``.
+``screwdoe.solver._mesh_kernels``.
 """
 
 from __future__ import annotations
@@ -202,7 +202,7 @@ class Meshes:
 
         Parameters
         ----------
-        walls : solver._walls.Walls
+        walls : screwdoe.solver._walls.Walls
             The simulation's wall table (its mesh rows get their angular velocities).
         radii : (n,) float
             Particle radii, m.

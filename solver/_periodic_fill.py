@@ -21,7 +21,7 @@ procedures put it in:
     a narrow channel (seed 002 at fill 0.95: 19-29 N m against 3.2 N m for a bed settled with
     friction, docs/validation.md). Kept as the second set-up of the set-up independence check.
 
-Either way the bed is measured at the start of measurement (:mod:`solver._bed_packing`: the
+Either way the bed is measured at the start of measurement (:mod:`screwdoe.solver._bed_packing`: the
 solid fraction in the free space at least one parcel radius from every wall and one diameter
 below the bed's top), and a RuntimeWarning says so when the mass asked did not fit (the fill
 reached is in the result) or when the bed's bulk density is more than ``DENSITY_TOLERANCE`` from
@@ -37,7 +37,7 @@ from typing import Literal
 
 import numpy as np
 
-from solver import _bed_packing
+from screwdoe.solver import _bed_packing
 
 FillProcedure = Literal["pour", "frictionless"]
 
@@ -71,7 +71,7 @@ DENSITY_TOLERANCE = 0.03
 #: read +1 % at fill 0.5 and +4 % at fill 0.65).
 DENSITY_CHECK_DIAMETERS = 3.0
 
-#: Margins of the packing's control volume (solver._bed_packing), in largest-parcel radii.
+#: Margins of the packing's control volume (screwdoe.solver._bed_packing), in largest-parcel radii.
 WALL_MARGIN_RADII = 1.0
 SURFACE_MARGIN_RADII = 2.0
 
@@ -98,7 +98,7 @@ class FillRecord:
         The bed's kinetic energy per unit mass at the start of measurement, J/kg.
     release_speed : float
         Pour: speed of the released clouds, m/s (NaN for frictionless).
-    packing : solver._bed_packing.BedPacking
+    packing : screwdoe.solver._bed_packing.BedPacking
     bulk_density_reference : float
         The material's bulk density the packing is compared with, kg/m3.
     density_checked : bool
@@ -205,7 +205,7 @@ def without_friction(interactions: dict) -> dict:
 
 
 def fill(run, procedure: str) -> FillRecord:
-    """Fill ``run`` (a solver.conveyor._ConveyorRun in periodic mode) to its
+    """Fill ``run`` (a screwdoe.solver.conveyor._ConveyorRun in periodic mode) to its
     ``fill_target_mass`` by ``procedure``, measure the bed and warn (module docstring)."""
     start = run.sim.time
     speed = math.nan

@@ -7,7 +7,7 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-import _validation as validate
+import screwdoe._validation as validate
 
 from . import config
 
@@ -46,7 +46,7 @@ class Material:
     youngs_modulus : float
         Young's modulus E, Pa (> 0). A rigid wall is a very large value (e.g. 1e30).
     poisson_ratio : float
-        Poisson's ratio, in [0, 0.5) (``_validation.poisson_ratio``).
+        Poisson's ratio, in [0, 0.5) (``screwdoe._validation.poisson_ratio``).
 
     Raises
     ------

@@ -53,8 +53,8 @@ from typing import Literal
 
 from scipy.special import beta as _beta_function
 
-import _validation as validate
-from solver import config
+import screwdoe._validation as validate
+from screwdoe.solver import config
 
 # Literature thresholds of Lommen et al. (2014), quoted by seed 004 section 2.3.
 LOMMEN_MIN_SHEAR_MODULUS = 1.0e8  # Pa

@@ -13,7 +13,7 @@ import numba.core.event
 import numpy as np
 import pandas as pd
 
-import _validation as validate
+import screwdoe._validation as validate
 
 from . import _law, _neighbors, _regions, _step, config
 from ._flux import (
@@ -181,7 +181,7 @@ class Simulation:
     interactions : dict
         ``{(name_a, name_b): Interaction}``; keys in either order. A missing unlike pair uses the
         mixing rule (geometric mean of the two like pairs, see
-        :func:`solver._properties.mixed_interaction`); a pair that is needed and cannot be
+        :func:`screwdoe.solver._properties.mixed_interaction`); a pair that is needed and cannot be
         resolved raises ValueError naming the pair when particles or walls are added.
     gravity : (3,) float
         m/s2 (a vector: an inclined conveyor turns it).
@@ -328,7 +328,7 @@ class Simulation:
         self._n_slots = int(slots)
         self._wkey = np.zeros(0, dtype=np.int64)
         self._whist = np.zeros((0, _law.HIST_WIDTH))
-        # walls: handles, the kernels' table (solver._walls.Walls), the mesh walls
+        # walls: handles, the kernels' table (screwdoe.solver._walls.Walls), the mesh walls
         self._walls: list[Wall] = []
         self._wall_table = no_walls()
         self._meshes = Meshes()
@@ -579,7 +579,7 @@ class Simulation:
              velocities=None):  # fmt: skip
         """Fill ``region`` with non-overlapping spheres (also clear of existing particles).
 
-        See :func:`solver.regions.fill` for ``radius``, ``count``, ``solid_fraction`` and
+        See :func:`screwdoe.solver.regions.fill` for ``radius``, ``count``, ``solid_fraction`` and
         ``seed``. Returns the new ids (k,) int64.
         """
         from .regions import fill as _fill
@@ -624,7 +624,7 @@ class Simulation:
 
         Parameters
         ----------
-        region : solver.Box
+        region : screwdoe.solver.Box
             The domain, m.
 
         Returns
@@ -640,7 +640,7 @@ class Simulation:
         from .regions import Box
 
         if not isinstance(region, Box):
-            raise ValueError(f"region must be a solver.Box, got {type(region).__name__}")
+            raise ValueError(f"region must be a screwdoe.solver.Box, got {type(region).__name__}")
         if self._domain is not None:
             raise ValueError(f"domain must be set once, got a second one ({region!r})")
         _, data = region.encode()
@@ -744,7 +744,7 @@ class Simulation:
                       every, velocity=(0.0, 0.0, 0.0), seed=0, start=None,
                       stop=None) -> Insertion:  # fmt: skip
         """Insert particles into ``region`` at a rate, inside the step loop (as LIGGGHTS'
-        ``fix insert/rate/region``; see ``solver._insertion``).
+        ``fix insert/rate/region``; see ``screwdoe.solver._insertion``).
 
         Every ``every`` steps a batch worth rate x every x dt is placed where it fits: fully
         inside the region, clear of the particles and of every plane and mesh wall. Particles
@@ -1505,7 +1505,7 @@ class Simulation:
             rad/s about ``axis`` (right-handed), or ``f(t) -> rad/s``; static when omitted.
         wear_coefficient, hardness : float, optional
             Archard k (dimensionless) and hardness H (Pa) of the wall for
-            :meth:`wall_fields`; default the mild-steel values of ``solver.materials``
+            :meth:`wall_fields`; default the mild-steel values of ``screwdoe.solver.materials``
             (k = 7e-3, H = 186 kgf/mm2).
 
         Returns

@@ -237,12 +237,12 @@ def compute_forces(
         Pair parameters.
     state : ParticleState
     nbl : NeighborList
-    walls : solver._walls.Walls
+    walls : screwdoe.solver._walls.Walls
         Every wall (planes and meshes), with the wall loads of the last step.
     meshes, triangles, hits, fields : MeshSet, MeshArrays, ContactBuffer, WallFieldBuffers
         The four parts of ``solver._mesh_kernels.MeshWalls`` (flat: parallel regions take no
         nested tuples).
-    wall_hist : solver._walls.WallHistory
+    wall_hist : screwdoe.solver._walls.WallHistory
     bufs : ForceBuffers
         Chunk t uses rows bounds[t] .. bounds[t + 1] - 1 of force[t], torque[t]; the spill
         layout is :func:`spill_layout`'s.
@@ -427,7 +427,7 @@ def kick_drift(state, inv_mass, inv_inertia, frc, trq, xref, bounds, period, dt,
                out_data, surfaces, chunk_disp2, chunk_outlet):  # fmt: skip
     """Half kick with the last forces, drift positions by a full step; per chunk the largest
     squared displacement since the last rebuild and whether a particle entered an outlet; the
-    crossings of the flux surfaces (``solver._flux.count_crossings``)."""
+    crossings of the flux surfaces (``screwdoe.solver._flux.count_crossings``)."""
     pos, vel, omg, rad, mass, inertia, mat = state
     half_dt = 0.5 * dt
     n_chunks = bounds.shape[0] - 1

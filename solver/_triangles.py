@@ -2,7 +2,7 @@
 
 The engine calls `contacts_kernel` once per step and mesh with the spheres near it (centres in
 the mesh's body frame): a mesh is a `MeshArrays` named tuple (built once by `MeshTopology`),
-the candidates come from a `MeshGrid` (solver._mesh_bins) and the contacts go into a
+the candidates come from a `MeshGrid` (screwdoe.solver._mesh_bins) and the contacts go into a
 preallocated `ContactBuffer`, sphere i in slots i*capacity onwards. The kernel unpacks every
 array once per call: in numba, passing a tuple of ~30 arrays into a non-inlined function
 costs ~400 ns (reference counting), more than the geometry of a sphere on a floor (~300 ns),
@@ -650,7 +650,7 @@ def contacts_kernel(positions, radii, begin, end, grid, mesh, out, capacity, cou
         Sphere radii, m, each <= grid.reach.
     begin, end : int
         Spheres begin .. end - 1 are processed (chunks for prange callers).
-    grid : MeshGrid (solver._mesh_bins) or any named tuple with its fields
+    grid : MeshGrid (screwdoe.solver._mesh_bins) or any named tuple with its fields
     mesh : MeshArrays
     out : ContactBuffer
         At least end * capacity slots; sphere i uses slots i*capacity .. +counts[i]-1, with

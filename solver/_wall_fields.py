@@ -1,6 +1,6 @@
 """Per-triangle wall fields over an averaging window: work, shear intensity, wear, mean force.
 
-The engine's mesh-contact kernel (`solver._mesh_kernels.mesh_walls_chunk`) calls
+The engine's mesh-contact kernel (`screwdoe.solver._mesh_kernels.mesh_walls_chunk`) calls
 `accumulate_wall_contact` once per particle-triangle contact and step, into per-thread buffers
 (no write races under prange: each thread owns a row); `reduce_wall_field_buffers` sums the
 rows. At the end of a window `wall_fields_frame` turns the totals into the table the studies
@@ -16,7 +16,7 @@ Definitions (seed 004, section 2.1):
 - mean force F_T = sum of impulses / window, N (seed 004 eq. 5), the impulse of a step being
   (F_n + F_t) dt, the force the particle exerts on the wall;
 - Archard wear volume V = k W_s / H, m3 (seed 003 eq. 12), k dimensionless, H hardness in Pa;
-  defaults are the steel values of solver.materials (k = 7e-3 and H = 186 kgf/mm2 for mild
+  defaults are the steel values of screwdoe.solver.materials (k = 7e-3 and H = 186 kgf/mm2 for mild
   steel on mild steel, Archard & Hirst 1956); they are not calibrated for any bulk material.
 Forces and velocities are taken in whatever frame the engine passes; for a rotating wall pass
 body-frame vectors so the mean force stays attached to the triangle it acts on.
@@ -30,7 +30,7 @@ from pathlib import Path
 import numpy as np
 from numba import njit
 
-from solver.materials import STEEL_ARCHARD_WEAR_COEFFICIENT, STEEL_HARDNESS
+from screwdoe.solver.materials import STEEL_ARCHARD_WEAR_COEFFICIENT, STEEL_HARDNESS
 
 WallFieldBuffers = namedtuple(
     "WallFieldBuffers",

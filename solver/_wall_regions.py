@@ -62,7 +62,7 @@ class ScrewRegions:
     @classmethod
     def from_mesh(cls, mesh, pitch: float, length: float) -> ScrewRegions:
         """Classify ``mesh`` (a trimesh with ``face_attributes["region"]``) over ``length``."""
-        from geometry import REGIONS
+        from screwdoe.geometry import REGIONS
 
         code_to_surface = {
             REGIONS[name]: SURFACES.index(s) for name, s in SURFACE_OF_REGION.items()

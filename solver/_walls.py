@@ -3,12 +3,12 @@
 A wall kind supplies geometry only: for a particle it yields contacts as (feature key, unit
 normal towards the particle, overlap, contact point, wall velocity at the contact point). The
 generic :func:`wall_contact` then finds the contact's history slot (keyed by wall index and
-feature, e.g. a mesh triangle), calls the same :func:`solver._law.contact_law` as particle
+feature, e.g. a mesh triangle), calls the same :func:`screwdoe.solver._law.contact_law` as particle
 pairs, and accumulates the particle's force/torque and the wall's force and torque about the
 wall origin into the caller's thread-private buffers.
 
 Every wall of a simulation, of any kind, is one row of :class:`Walls`; the triangles and
-bins of the mesh walls come separately (``solver._mesh_kernels.MeshWalls``). Wall history
+bins of the mesh walls come separately (``screwdoe.solver._mesh_kernels.MeshWalls``). Wall history
 (:class:`WallHistory`): particle i owns rows i * S .. i * S + S - 1 (S slots per particle).
 """
 
@@ -22,7 +22,7 @@ from numba import njit
 from ._law import HIST_WIDTH, capped_overlap, contact_law_dissipation, interaction_range
 
 PLANE = 0
-MESH = 1  # triangle meshes: solver._mesh_kernels
+MESH = 1  # triangle meshes: screwdoe.solver._mesh_kernels
 
 Walls = namedtuple(
     "Walls",

@@ -68,7 +68,7 @@ FILL_MAX_ATTEMPTS_PER_PARTICLE = 2000
 #: fits at the first tries, and a region that is nearly full is better reported than searched.
 INSERT_ATTEMPTS_PER_PARTICLE = 50
 
-#: Mesh walls (solver._mesh_walls). Triangle bins are built for the largest particle radius
+#: Mesh walls (screwdoe.solver._mesh_walls). Triangle bins are built for the largest particle radius
 #: times (1 + margin) and rebuilt only when a larger particle arrives; 5 % leaves room for a
 #: slightly larger particle without a rebuild at negligible cost in candidates.
 MESH_REACH_MARGIN = 0.05

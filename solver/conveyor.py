@@ -23,7 +23,7 @@ density is known). Coarse particles in a narrow channel may not reach it (wall p
 achieved value is ``fill_fraction``. In periodic mode the bed is poured with the material's
 friction while the screw stands still (``fill_procedure="pour"``; or settled without friction,
 ``"frictionless"``, the procedure of earlier versions) and its packing is measured at the start
-of measurement as the pour test measures a poured bed (:mod:`solver._periodic_fill`,
+of measurement as the pour test measures a poured bed (:mod:`screwdoe.solver._periodic_fill`,
 ``details["bed_bulk_density"]``); a RuntimeWarning says when the mass asked does not fit.
 
 Steady state and errors: mass flow, torque and (full mode) the hold-up are reduced to one value
@@ -50,7 +50,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from solver import (
+from screwdoe.solver import (
     _conveyor_fill,
     _conveyor_inlet,
     _conveyor_measure,
@@ -138,7 +138,7 @@ class ConveyorResult:
     power_standard_ratio : float
         power / (P_H + P_St): the DEM power over the standard's material terms (a DEM of the
         bulk has no bearings or seals, the no-load term P_N). Outside
-        ``geometry.POWER_PLAUSIBILITY_BAND`` (0.3 to 3) a RuntimeWarning says so: a
+        ``screwdoe.geometry.POWER_PLAUSIBILITY_BAND`` (0.3 to 3) a RuntimeWarning says so: a
         plausibility flag, not a tuning target.
     fill_fraction : float
         Mass in the domain / (free volume * bulk density) (steady-window mean in full mode).
@@ -176,14 +176,14 @@ class ConveyorResult:
         the steady means (with ``_stderr``) of axial_speed_ratio and corotation,
         ``pitch_fill`` and ``pitch_fill_stderr`` (each simulated pitch's fill, pitch 0 at the
         feed end), ``torque_developing_ratio`` (the last two conveying pitches' torque ratio,
-        `solver._wall_regions.developing_ratio`; a truncated run above 1 +
+        `screwdoe.solver._wall_regions.developing_ratio`; a truncated run above 1 +
         ``DEVELOPING_TOLERANCE`` warns), and
         ``power_standard``: the DIN 15262 terms (``progress``, ``no_load``, ``lift``,
         ``total``, ``material``, and their inputs) with the ``band`` (None without an
         estimate). In periodic mode also the fill and the bed's packing at the start of
         measurement (``fill_procedure``, ``fill_target``, ``fill_reached``,
         ``bed_solid_fraction``, ``bed_bulk_density``, ``bed_density_ratio``, ...:
-        ``solver._periodic_fill.FillRecord.details``).
+        ``screwdoe.solver._periodic_fill.FillRecord.details``).
     """
 
     mass_flow: float
@@ -259,8 +259,8 @@ def _plain(value):
 
 def _check_inputs(conveyor, material, speed_rpm, fill_level, mode, fidelity, seed, duration,
                   feed_rate, pitches, tags):  # fmt: skip
-    from geometry import ScrewConveyor
-    from solver import materials as _materials
+    from screwdoe.geometry import ScrewConveyor
+    from screwdoe.solver import materials as _materials
 
     if not isinstance(conveyor, ScrewConveyor):
         raise ValueError(f"conveyor must be a geometry.ScrewConveyor, got {type(conveyor)!r}")
@@ -380,7 +380,7 @@ class _Tagger:
         if self.spec is None:
             tag = np.zeros(ids.size, dtype=np.int64)
         elif isinstance(self.spec, Mapping):
-            from solver.regions import contains
+            from screwdoe.solver.regions import contains
 
             tag = np.full(ids.size, len(self.names) - 1, dtype=np.int64)
             for k, region in reversed(list(enumerate(self.spec.values()))):
@@ -417,19 +417,19 @@ def simulate_conveyor(
 
     Parameters
     ----------
-    conveyor : geometry.ScrewConveyor
+    conveyor : screwdoe.geometry.ScrewConveyor
         Geometry; its inclination turns gravity.
-    material : solver.materials.BulkMaterial or str
-        Bulk material (or a library name for ``solver.materials.get``).
+    material : screwdoe.solver.materials.BulkMaterial or str
+        Bulk material (or a library name for ``screwdoe.solver.materials.get``).
     speed_rpm : float
         Screw speed, rev/min, > 0 (the screw turns in the sense that conveys towards +x).
     fill_level : float, optional
         Fraction of the free volume filled with bulk material, in (0, 1]. Required in periodic
         mode; in full mode the initial fill (default ``FULL_MODE_INITIAL_FILL`` = 0.45).
     mode : {"periodic", "full"}
-    fidelity : {"smoke", "quick", "fine", "paper"} or solver._fidelity.Fidelity
+    fidelity : {"smoke", "quick", "fine", "paper"} or screwdoe.solver._fidelity.Fidelity
         Preset of coarse graining, stiffness, time step, duration and averaging
-        (:mod:`solver._fidelity`); a ``Fidelity`` instance runs a custom variant (numerics
+        (:mod:`screwdoe.solver._fidelity`); a ``Fidelity`` instance runs a custom variant (numerics
         studies such as ``benchmarks/conveyor.py --stiffness``).
     seed : int
         Seed of the particle placement; the same seed (and numba thread count) gives the same
@@ -451,16 +451,16 @@ def simulate_conveyor(
         Annulus) tags by the first region holding the start position. The time series then
         carries ``mass_flow_<tag>``.
     fill_procedure : {"pour", "frictionless"}, optional
-        Periodic mode: how the bed is made (:mod:`solver._periodic_fill`). ``"pour"``
+        Periodic mode: how the bed is made (:mod:`screwdoe.solver._periodic_fill`). ``"pour"``
         (default): poured with the material's friction while the screw stands still;
         ``"frictionless"``: settled without friction, the screw turning, friction back for the
         last settle (earlier versions). The bed's packing at the start of measurement is in
         ``details`` (``bed_solid_fraction``, ``bed_bulk_density``, ``fill_reached``).
     inlet : {"hopper", "flooded", "fed"}, optional
         Full mode: a hopper column over the inlet kept full to its head, the inlet pitch kept
-        full without overburden, or fed at ``feed_rate`` (:mod:`solver._conveyor_inlet`).
+        full without overburden, or fed at ``feed_rate`` (:mod:`screwdoe.solver._conveyor_inlet`).
         Default: "fed" with a feed_rate, else "flooded".
-    hopper : geometry.Hopper, optional
+    hopper : screwdoe.geometry.Hopper, optional
         The hopper of inlet "hopper"; default one pitch long, the housing's width, a head of
         ``_conveyor_inlet.DEFAULT_HEAD_DIAMETERS`` housing diameters and the ledge
         ``_conveyor_inlet.default_ledge`` for the run's parcels.
@@ -479,7 +479,7 @@ def simulate_conveyor(
         mode the geometry cannot support (full mode needs >= 3 pitches of length; a periodic
         section must be at least two neighbour cells long), inlet inputs that contradict each
         other, a hopper that does not fit the conveyor.
-    solver.SimulationError
+    screwdoe.solver.SimulationError
         A numerical failure of the engine (with its advice).
 
     Warns
@@ -505,7 +505,7 @@ def simulate_conveyor(
         int(pitches), tags, progress, inlet, hopper, bool(hopper_refill),
     )  # fmt: skip
     run.fill_procedure = procedure
-    from solver import SimulationError
+    from screwdoe.solver import SimulationError
 
     try:
         result = run.execute(wall_start)
@@ -531,8 +531,8 @@ class _ConveyorRun:
     def __init__(self, conveyor, material, speed, fill, mode, preset, seed, duration,
                  feed_rate, pitches, tags, progress, inlet="flooded", hopper=None,
                  refill=True):  # fmt: skip
-        from solver import Simulation
-        from solver.regions import Box
+        from screwdoe.solver import Simulation
+        from screwdoe.solver.regions import Box
 
         self.conveyor, self.material, self.speed, self.fill = conveyor, material, speed, fill
         self.mode, self.preset, self.seed, self.duration = mode, preset, seed, duration
@@ -606,7 +606,7 @@ class _ConveyorRun:
             housing_mesh = meshed.housing_mesh
         self.column = None
         if self.hopper is not None:
-            from geometry import hopper_walls, housing_with_opening
+            from screwdoe.geometry import hopper_walls, housing_with_opening
 
             self.column = self.hopper.resolved(meshed)
             housing_mesh = housing_with_opening(meshed, self.hopper)
@@ -640,7 +640,7 @@ class _ConveyorRun:
         self.housing = self.sim.add_mesh(housing_mesh, material=wall, name="housing", **wear)
         if self.column is not None:
             self.sim.add_mesh(hopper_mesh, material=wall, name="hopper")
-        from geometry import REGIONS
+        from screwdoe.geometry import REGIONS
 
         regions = np.asarray(screw_mesh.face_attributes["region"])
         self.flight_mask = np.isin(regions, [REGIONS[r] for r in _FLIGHT_REGIONS])
@@ -808,7 +808,7 @@ class _ConveyorRun:
         return self.column.contains(positions)
 
     def _feed(self, chunk_time):
-        """Top the inlet up between two run chunks (solver._conveyor_inlet.InletFeed)."""
+        """Top the inlet up between two run chunks (screwdoe.solver._conveyor_inlet.InletFeed)."""
         pos = self.sim.positions
         masses = self.sim.masses
         column = self._in_column(pos)
@@ -1214,7 +1214,7 @@ def _write_outputs(result: ConveyorResult, run: _ConveyorRun, directory: Path) -
 def _write_region_vtk(result: ConveyorResult, run: _ConveyorRun, path: Path) -> Path:
     """The screw mesh (body frame, as at t = 0) with each triangle's pitch, surface class and
     its cell's steady-window torque (N m), power (W) and shear intensity (W/m2)."""
-    from solver.vtk import write_mesh
+    from screwdoe.solver.vtk import write_mesh
 
     regions = run.regions
     n_surfaces = len(_wall_regions.SURFACES)

@@ -7,8 +7,8 @@ TOML file per material in ``solver/catalogue/`` (listed by its ``index.toml``), 
 commented with the seed table it comes from or the reason it was chosen, and the works cited as
 ``references``; :func:`names` lists them. ``material.replace(...)`` makes variants for
 sensitivity studies, ``material.scaled(s)`` coarse-grains it by the energy-density-preserving
-rules of :mod:`solver._scaling`, and ``material.to_engine(scale)`` builds the engine's
-``solver.Material`` / ``solver.Interaction`` objects.
+rules of :mod:`screwdoe.solver._scaling`, and ``material.to_engine(scale)`` builds the engine's
+``screwdoe.solver.Material`` / ``screwdoe.solver.Interaction`` objects.
 
 Radii are those of the seed's DEM particles (already coarse-grained where the seed did so);
 ``scale`` is a further factor on top of them.
@@ -24,9 +24,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Literal
 
-import _validation as validate
-from geometry import PROGRESS_RESISTANCE_CLASSES
-from solver import _scaling
+import screwdoe._validation as validate
+from screwdoe.geometry import PROGRESS_RESISTANCE_CLASSES
+from screwdoe.solver import _scaling
 
 CohesionModel = Literal["jkr", "adhesion"]
 RollingModel = Literal["constant-torque", "epsd"]
@@ -254,7 +254,7 @@ class EngineMaterials:
 
     Attributes
     ----------
-    materials : list of solver.Material
+    materials : list of screwdoe.solver.Material
         One per phase, then the wall.
     interactions : dict
         ``(name_a, name_b) -> solver.Interaction`` for every particle-particle pair and every
@@ -268,9 +268,9 @@ class EngineMaterials:
     count_fractions : dict
         Phase name -> fraction by number.
     cohesion_model : {None, "jkr", "adhesion"}
-        For ``solver.Simulation(cohesion_model=...)``.
+        For ``screwdoe.solver.Simulation(cohesion_model=...)``.
     rolling_model : {"constant-torque", "epsd"}
-        For ``solver.Simulation(rolling_model=...)``.
+        For ``screwdoe.solver.Simulation(rolling_model=...)``.
     scale : float
         Coarse-graining factor applied on top of the material's DEM radii.
     material : BulkMaterial
@@ -540,8 +540,8 @@ class BulkMaterial:
         Parameters
         ----------
         fraction : float, optional
-            Fraction of the Rayleigh time (see :func:`solver._scaling.rayleigh_time_step`);
-            None takes the engine default ``solver.config.DT_RAYLEIGH_FRACTION``.
+            Fraction of the Rayleigh time (see :func:`screwdoe.solver._scaling.rayleigh_time_step`);
+            None takes the engine default ``screwdoe.solver.config.DT_RAYLEIGH_FRACTION``.
 
         Returns
         -------
@@ -775,7 +775,7 @@ class BulkMaterial:
     def scaled(self, scale: float, *, youngs_modulus: float | None = None) -> BulkMaterial:
         """This material coarse-grained by ``scale`` (and optionally with reduced stiffness).
 
-        Applies :func:`solver._scaling.coarse_graining`: radii and adhesion distances times
+        Applies :func:`screwdoe.solver._scaling.coarse_graining`: radii and adhesion distances times
         ``s``, JKR surface energies times ``s``, constant-adhesion fractions divided by ``s``;
         density, moduli, Poisson ratios, friction, rolling friction and restitution kept (Hertz
         contacts keep their overlap ratio and stresses with unchanged moduli). The wall is not
@@ -850,7 +850,7 @@ class BulkMaterial:
             ``materials`` (list of ``solver.Material``: phases then the wall), ``interactions``
             (dict ``(a, b) -> solver.Interaction`` for every particle pair and particle-wall
             pair), the scaled radii, the cohesion and rolling models to pass to
-            ``solver.Simulation``.
+            ``screwdoe.solver.Simulation``.
 
         Raises
         ------
@@ -860,7 +860,7 @@ class BulkMaterial:
             If the engine (``solver.Material``, ``solver.Interaction``) is not available.
         """
         scaled = self.scaled(scale, youngs_modulus=youngs_modulus)
-        from solver import Interaction, Material  # lazy: solver imports this module
+        from screwdoe.solver import Interaction, Material  # lazy: solver imports this module
 
         materials = [
             Material(

@@ -1,6 +1,6 @@
 """screwdoe studies package: study specs, the campaign runner, the run store, reports, the CLI.
 
-The Python API of the pipeline (`studies.api`): `run_study` runs or resumes a study as
+The Python API of the pipeline (`screwdoe.studies.api`): `run_study` runs or resumes a study as
 ``screwdoe run`` does, `load_results` reads a study directory back (`StudyResults`).
 They are imported on first use (PEP 562), so that ``screwdoe --help`` and the worker
 processes do not load the analysis and report code they do not need.

@@ -3,7 +3,7 @@
 The analysis reads only the store and the spec, so `screwdoe report DIR` can rebuild it at any
 time; it is deterministic (fixed optimiser seed). In a multi-fidelity study the fits are the
 low level's, each response also gets its corrected model from the high points
-(`studies._multifidelity_analysis`), and the corrected models drive the optimum, its
+(`screwdoe.studies._multifidelity_analysis`), and the corrected models drive the optimum, its
 intervals, the extrapolation flags and the confirmation verdict; the low models' own optimum is
 kept beside it for the comparison.
 """
@@ -16,8 +16,8 @@ from dataclasses import dataclass, field, replace
 
 import pandas as pd
 
-from studies._plan import doe_factors
-from studies._spec import GoalSpec, StudySpec
+from screwdoe.studies._plan import doe_factors
+from screwdoe.studies._spec import GoalSpec, StudySpec
 
 log = logging.getLogger("screwdoe.analysis")
 
@@ -30,7 +30,7 @@ ALPHA = 0.05
 @dataclass(frozen=True)
 class ResponseFit:
     """The fitted surrogate of one response, or why there is none; `verdict` is the
-    `surrogate.ModelVerdict` of a response surface (None for other surrogates)."""
+    `screwdoe.surrogate.ModelVerdict` of a response surface (None for other surrogates)."""
 
     name: str
     unit: str | None
@@ -54,7 +54,7 @@ class StudyAnalysis:
     bound: float
     notes: tuple[str, ...] = field(default_factory=tuple)
     extrapolation: dict = field(default_factory=dict)
-    fidelity: object | None = None  # studies._multifidelity_analysis.FidelityAnalysis
+    fidelity: object | None = None  # screwdoe.studies._multifidelity_analysis.FidelityAnalysis
 
     def driving_models(self) -> dict:
         """The model of every response that the optimum rests on: the corrected model in a
@@ -65,14 +65,14 @@ class StudyAnalysis:
 
     def driving_verdicts(self) -> dict:
         """The verdict of every response's driving model (`driving_models`), where it has one:
-        `CorrectedVerdict` in a multi-fidelity study, else `surrogate.ModelVerdict`."""
+        `CorrectedVerdict` in a multi-fidelity study, else `screwdoe.surrogate.ModelVerdict`."""
         fits = self.fidelity.corrected if self.fidelity is not None else self.fits
         return {name: fit.verdict for name, fit in fits.items() if fit.verdict is not None}
 
 
 def fit_response(spec: StudySpec, data: pd.DataFrame, response) -> ResponseFit:
     """Fit one response's surrogate (as the spec chooses) on the finished points."""
-    import surrogate
+    from screwdoe import surrogate
 
     factors = doe_factors(spec)
     usable = data.dropna(subset=[response.name]) if response.name in data else data.iloc[:0]
@@ -113,7 +113,7 @@ def fit_response(spec: StudySpec, data: pd.DataFrame, response) -> ResponseFit:
 
 def surrogate_goal(goal: GoalSpec):
     """The surrogate package's goal object for a spec goal."""
-    import surrogate
+    from screwdoe import surrogate
 
     if goal.kind == "max":
         return surrogate.Maximize(
@@ -153,7 +153,7 @@ def optimise(spec: StudySpec, models: dict, bound: float, *, what: str = "surrog
         ``(optimum or None, error or None, warning messages)``; `what` names the models in the
         error when a goal's model is missing.
     """
-    import surrogate
+    from screwdoe import surrogate
 
     failed = [g.response for g in spec.goals if models.get(g.response) is None]
     if failed:
@@ -184,7 +184,7 @@ def analyse(
     high : DataFrame, optional
         A multi-fidelity study's high points (`RunStore.points_frame("high")`).
     """
-    import surrogate
+    from screwdoe import surrogate
 
     done = frame[frame["status"] == "done"] if len(frame) else frame
     missing = frame[frame["status"] != "done"] if len(frame) else frame
@@ -192,7 +192,7 @@ def analyse(
     bound = design_bound(spec, frame)
     fidelity = None
     if spec.multifidelity is not None:
-        from studies._multifidelity_analysis import analyse_fidelity
+        from screwdoe.studies._multifidelity_analysis import analyse_fidelity
 
         fidelity = analyse_fidelity(spec, fits, done, high, ALPHA)
     optimum, optimum_error = None, None
@@ -215,7 +215,7 @@ def analyse(
         for name in optimum.goals:
             low_model = fits[name].model
             if fidelity is not None:
-                from studies._multifidelity_analysis import corrected_extrapolation
+                from screwdoe.studies._multifidelity_analysis import corrected_extrapolation
 
                 flag = corrected_extrapolation(low_model, fidelity.corrected[name].model, settings)
             elif isinstance(low_model, surrogate.ResponseSurface):
@@ -247,7 +247,7 @@ def study_confirmation_verdict(analysis: StudyAnalysis, confirmation):
     """The confirmation run judged goal by goal (`surrogate.confirmation_verdict`), with the
     driving models' verdicts (`StudyAnalysis.driving_verdicts`) and the optimum's distance from
     the design's hull; None without an optimum or a confirmation."""
-    from surrogate import confirmation_verdict
+    from screwdoe.surrogate import confirmation_verdict
 
     opt = analysis.optimum
     if opt is None or confirmation is None:

@@ -1,7 +1,7 @@
 """Surrogates of the measured quantities and the inverse problem against the targets.
 
 Each target's quantity gets its surrogate over the finished design points
-(`studies._analysis.fit_response`, the studies' own fits), then:
+(`screwdoe.studies._analysis.fit_response`, the studies' own fits), then:
 
 * **best set**: the weighted least squares ``sum_i ((f_i(x) - t_i) / u_i)**2`` over the box of
   parameter ranges (L-BFGS-B from the best of `SAMPLES` quasi-random points), with f_i the
@@ -30,8 +30,8 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
-from studies._calibration_spec import CalibrationSpec
-from studies._calibration_tests import QUANTITIES
+from screwdoe.studies._calibration_spec import CalibrationSpec
+from screwdoe.studies._calibration_tests import QUANTITIES
 
 #: Quasi-random points over the parameter box for the consistent set and the starts (a power
 #: of two for a balanced Sobol sequence; 8192 puts about 80 points in a region of 1 % of a box).
@@ -53,8 +53,8 @@ def fit_quantities(spec: CalibrationSpec, data: pd.DataFrame) -> dict:
         quantity -> `studies._analysis.ResponseFit` (``model`` None and ``error`` set when it
         cannot be fitted).
     """
-    from studies._analysis import fit_response
-    from studies._spec import ResponseSpec
+    from screwdoe.studies._analysis import fit_response
+    from screwdoe.studies._spec import ResponseSpec
 
     done = data[data["status"] == "done"] if "status" in data else data
     return {
@@ -83,8 +83,8 @@ def fit_quality(spec: CalibrationSpec, fits: dict) -> pd.DataFrame:
 
 def _loo(model, spec: CalibrationSpec) -> dict:
     """R-sq, R-sq(pred), residual RMS and leave-one-out RMS of a fitted surrogate."""
-    import surrogate
-    from studies._plan import doe_factors
+    from screwdoe import surrogate
+    from screwdoe.studies._plan import doe_factors
 
     y = np.asarray(model.data_[model.response_], dtype=float)
     sst = float(((y - y.mean()) ** 2).sum())
@@ -108,7 +108,7 @@ def _loo(model, spec: CalibrationSpec) -> dict:
 
 def _predict(model, frame: pd.DataFrame) -> tuple[np.ndarray, np.ndarray]:
     """(mean, standard error of the mean) of a surrogate at the rows of ``frame``."""
-    import surrogate
+    from screwdoe import surrogate
 
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", surrogate.OutOfRangeWarning)

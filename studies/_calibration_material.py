@@ -1,12 +1,12 @@
 """The calibrated material as a TOML file in the catalogue's format, with its provenance.
 
 `write_material` writes ``DIR/<output>.toml``: the base material with the best set applied
-(every phase, pair and wall value, as ``solver.materials.load`` reads them back), and a
+(every phase, pair and wall value, as ``screwdoe.solver.materials.load`` reads them back), and a
 ``[calibration]`` table recording how the values were found: the spec and its hash, the commit
 of the code, the fidelity and the scaling the bulk tests ran at, the parameters and their
 consistent ranges, each target with the surrogates' prediction and the confirmation run's
 measurement. ``screwdoe simulate --material DIR/<output>.toml``, a study's ``[material] name =
-"DIR/<output>.toml"`` and ``solver.materials.get`` accept the file.
+"DIR/<output>.toml"`` and ``screwdoe.solver.materials.get`` accept the file.
 """
 
 from __future__ import annotations
@@ -18,7 +18,7 @@ import subprocess
 import time
 from pathlib import Path
 
-from studies._calibration_tests import QUANTITIES
+from screwdoe.studies._calibration_tests import QUANTITIES
 
 _BARE_KEY = re.compile(r"^[A-Za-z0-9_-]+$")
 
@@ -77,7 +77,7 @@ def _table(header: str | None, values: dict) -> list[str]:
 
 
 def _resistance_class(value: float) -> str:
-    from geometry import PROGRESS_RESISTANCE_CLASSES
+    from screwdoe.geometry import PROGRESS_RESISTANCE_CLASSES
 
     for name, lam in PROGRESS_RESISTANCE_CLASSES.items():
         if lam == value:
@@ -94,10 +94,10 @@ def material_document(spec, material, solution, confirmation, scaling, n_points:
     Parameters
     ----------
     spec : CalibrationSpec
-    material : solver.materials.BulkMaterial
-    solution : studies._calibration_fit.InverseSolution
-    confirmation : studies._calibration_fit.ConfirmationCheck or None
-    scaling : studies._calibration_plan.Scaling
+    material : screwdoe.solver.materials.BulkMaterial
+    solution : screwdoe.studies._calibration_fit.InverseSolution
+    confirmation : screwdoe.studies._calibration_fit.ConfirmationCheck or None
+    scaling : screwdoe.studies._calibration_plan.Scaling
     n_points : int
         Design points the surrogates were fitted on.
     """
@@ -196,7 +196,7 @@ def _finite(value) -> float | None:
 
 
 def write_material(path: Path, text: str) -> Path:
-    """Write ``text`` to ``path`` whole, once ``solver.materials.load`` has read it back (a
+    """Write ``text`` to ``path`` whole, once ``screwdoe.solver.materials.load`` has read it back (a
     partial or refused file is never left under the name).
 
     Raises
@@ -204,7 +204,7 @@ def write_material(path: Path, text: str) -> Path:
     ValueError
         When the written file does not load.
     """
-    from solver import materials
+    from screwdoe.solver import materials
 
     path = Path(path)
     partial = path.with_name(path.name + ".partial")

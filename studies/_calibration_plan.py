@@ -17,12 +17,12 @@ from collections.abc import Mapping
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
-from studies._calibration_spec import CalibrationSpec
-from studies._calibration_tests import test_settings, tests_for
-from studies._hashing import content_key
-from studies._plan import POINT_THREADS, doe_factors, solver_version
-from studies._spec import SpecError
-from studies._store import PlannedPoint
+from screwdoe.studies._calibration_spec import CalibrationSpec
+from screwdoe.studies._calibration_tests import test_settings, tests_for
+from screwdoe.studies._hashing import content_key
+from screwdoe.studies._plan import POINT_THREADS, doe_factors, solver_version
+from screwdoe.studies._spec import SpecError
+from screwdoe.studies._store import PlannedPoint
 
 #: The evaluator's name in every point's inputs (a calibration point is no conveyor point).
 POINT_KIND = "calibration-bulk-tests"
@@ -47,7 +47,7 @@ class Scaling:
 class CalibrationPlan:
     """The design, its planned points and each point's inputs (by key)."""
 
-    design: object  # doe.Design
+    design: object  # screwdoe.doe.Design
     points: tuple[PlannedPoint, ...]
     inputs: Mapping[str, Mapping]
     scaling: Scaling
@@ -72,7 +72,7 @@ def centre(spec: CalibrationSpec) -> dict[str, float]:
 
 def build(spec: CalibrationSpec, values: Mapping[str, float], where: str):
     """The BulkMaterial at ``values``; SpecError "<where>: <rule>" when the material refuses."""
-    from studies._evaluate import build_material
+    from screwdoe.studies._evaluate import build_material
 
     try:
         return build_material(material_entry(spec, values))
@@ -89,7 +89,7 @@ def check_ranges(spec: CalibrationSpec) -> None:
         "material ...: ..." for the base material or its overrides; "parameters[i] (name) low =
         value: ..." for every range end the material refuses, joined by "; ".
     """
-    from solver import materials
+    from screwdoe.solver import materials
 
     name = spec.material["name"]
     if not name.endswith(".toml") and name not in materials.names():
@@ -131,8 +131,8 @@ def resolve_scaling(spec: CalibrationSpec) -> Scaling:
         scale, youngs = spec.scaling["scale"], spec.scaling["youngs_modulus"]
         radius = max(p.radius for p in material.scaled(scale).phases)
         return Scaling(scale, youngs, radius, "[scaling] as given")
-    from geometry import ScrewConveyor
-    from solver import _fidelity
+    from screwdoe.geometry import ScrewConveyor
+    from screwdoe.solver import _fidelity
 
     try:
         conveyor = ScrewConveyor(**spec.conveyor["geometry"])
@@ -169,7 +169,7 @@ def point_inputs(spec: CalibrationSpec, scaling: Scaling, values: Mapping[str, f
 def make_design(spec: CalibrationSpec):
     """The design over the parameter ranges: a maximin Latin hypercube, or a face-centred CCD
     (every point inside the ranges)."""
-    import doe
+    from screwdoe import doe
 
     factors = doe_factors(spec)
     if spec.design["type"] == "lhs":

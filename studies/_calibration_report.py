@@ -1,6 +1,6 @@
 """The calibration report: ``DIR/calibration.html`` (self-contained) and ``DIR/figures/``.
 
-In the studies' style (`studies._html.HtmlDocument`): the verdicts, the targets against the
+In the studies' style (`screwdoe.studies._html.HtmlDocument`): the verdicts, the targets against the
 surrogates' prediction and the confirmation run, the best set and the consistent ranges, the
 consistent region in every pair of parameters, the sensitivities, the surrogates' fit quality,
 every bulk-test point and the run's metadata.
@@ -20,8 +20,8 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
-from studies._calibration_tests import QUANTITIES  # noqa: E402
-from studies._html import HtmlDocument  # noqa: E402
+from screwdoe.studies._calibration_tests import QUANTITIES  # noqa: E402
+from screwdoe.studies._html import HtmlDocument  # noqa: E402
 
 #: Grid of each pair plot, per axis.
 GRID = 121
@@ -266,7 +266,7 @@ def _quality(doc, spec, analysis, confirmation, figures: Path) -> None:
     n = len(fitted)
     fig, axes = plt.subplots(1, n, figsize=(4.2 * n, 3.8), squeeze=False)
     for ax, (q, model) in zip(axes.flat, fitted.items(), strict=True):
-        from studies._calibration_fit import _predict
+        from screwdoe.studies._calibration_fit import _predict
 
         observed = model.data_[q].to_numpy(dtype=float)
         predicted = _predict(model, model.data_)[0]
@@ -307,7 +307,7 @@ def _points(doc, spec, data: pd.DataFrame, confirmation_points: pd.DataFrame) ->
 
 
 def _metadata(doc, spec, plan, data: pd.DataFrame, study_row: dict) -> None:
-    from studies._calibration_material import code_commit
+    from screwdoe.studies._calibration_material import code_commit
 
     doc.heading("Run metadata")
     s = plan.scaling

@@ -20,7 +20,7 @@ bulk tests run at, and the base material::
     # or [scaling] scale = 2.0, youngs_modulus = 6.5e7 (both explicit)
 
     [[targets]]
-    quantity = "angle_of_repose_deg"   # studies._calibration_tests.QUANTITIES
+    quantity = "angle_of_repose_deg"   # screwdoe.studies._calibration_tests.QUANTITIES
     value = 36.4
     uncertainty = 1.0            # half-width of the band of values the measurement allows
     source = "seed 002 Table 1"
@@ -48,7 +48,7 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
-from studies._spec import (
+from screwdoe.studies._spec import (
     FIDELITIES,
     GEOMETRY_LENGTHS,
     GEOMETRY_OTHER,
@@ -63,7 +63,7 @@ from studies._spec import (
     _string,
 )
 
-#: Material overrides a calibration may vary (solver.materials.BulkMaterial.replace names).
+#: Material overrides a calibration may vary (screwdoe.solver.materials.BulkMaterial.replace names).
 PARAMETER_FIELDS = (
     "friction",
     "rolling_friction",
@@ -76,7 +76,7 @@ PARAMETER_FIELDS = (
     "density",
 )
 DESIGN_TYPES = ("lhs", "ccd")
-#: surrogates of a measured quantity (studies._analysis.fit_response's choices)
+#: surrogates of a measured quantity (screwdoe.studies._analysis.fit_response's choices)
 SURROGATES = ("linear", "interaction", "quadratic", "gp")
 #: coefficients of each polynomial surrogate in k parameters
 _COEFFICIENTS = {
@@ -111,7 +111,7 @@ class TargetSpec:
     Attributes
     ----------
     quantity : str
-        A key of `studies._calibration_tests.QUANTITIES` (its unit is the quantity's).
+        A key of `screwdoe.studies._calibration_tests.QUANTITIES` (its unit is the quantity's).
     value : float
         The measurement, in the quantity's unit.
     uncertainty : float
@@ -262,7 +262,7 @@ def _material(table) -> dict:
 
 
 def _targets(items) -> tuple[TargetSpec, ...]:
-    from studies._calibration_tests import QUANTITIES
+    from screwdoe.studies._calibration_tests import QUANTITIES
 
     if not isinstance(items, list) or not items:
         raise SpecError("targets must be a non-empty array of tables ([[targets]])")

@@ -2,7 +2,7 @@
 material file and report, resumable like a study.
 
 `run_calibration` uses a study's machinery throughout: the run store in the output directory
-(`studies._store.RunStore`, bound to the spec's hash), the points' content keys
+(`screwdoe.studies._store.RunStore`, bound to the spec's hash), the points' content keys
 (`studies._hashing.content_key`), the runner (`studies._runner.run_points`: local pool or Dask,
 progress on stderr, a Ctrl-C or SIGTERM keeps every finished point) and the kernel warm-up. A
 second call with the same spec runs only what is missing; the fits, the solution and the files
@@ -24,7 +24,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from studies._calibration_fit import (
+from screwdoe.studies._calibration_fit import (
     ConfirmationCheck,
     InverseProblem,
     InverseSolution,
@@ -33,12 +33,17 @@ from studies._calibration_fit import (
     fit_quantities,
     solve_inverse,
 )
-from studies._calibration_plan import CalibrationPlan, build, plan_calibration, point_inputs
-from studies._calibration_spec import CalibrationSpec
-from studies._campaign import check_planned, package_versions
-from studies._hashing import content_key
-from studies._runner import PointTask, run_points
-from studies._store import PlannedPoint, RunStore
+from screwdoe.studies._calibration_plan import (
+    CalibrationPlan,
+    build,
+    plan_calibration,
+    point_inputs,
+)
+from screwdoe.studies._calibration_spec import CalibrationSpec
+from screwdoe.studies._campaign import check_planned, package_versions
+from screwdoe.studies._hashing import content_key
+from screwdoe.studies._runner import PointTask, run_points
+from screwdoe.studies._store import PlannedPoint, RunStore
 
 log = logging.getLogger("screwdoe.calibration")
 
@@ -99,7 +104,7 @@ class CalibrationOutcome:
 
 
 def _default_evaluate():
-    from studies._calibration_tests import bulk_test_point
+    from screwdoe.studies._calibration_tests import bulk_test_point
 
     return bulk_test_point
 
@@ -117,7 +122,7 @@ def run_calibration(spec: CalibrationSpec, out_dir: str | Path, pool, *,
     pool : LocalPool or DaskPool
     evaluate : callable, optional
         ``evaluate(inputs) -> PointOutcome``; default the bulk tests
-        (`studies._calibration_tests.bulk_test_point`), whose kernels are compiled once per
+        (`screwdoe.studies._calibration_tests.bulk_test_point`), whose kernels are compiled once per
         machine before the pool starts when numba's cache is cold.
     progress : bool
         Progress on stderr.
@@ -180,8 +185,8 @@ def analyse(spec: CalibrationSpec, data: pd.DataFrame) -> CalibrationAnalysis:
 
 def _warm_kernels(pool, inputs, progress: bool) -> None:
     """Compile the bulk tests' kernels once per machine of ``pool`` if the cache is cold."""
-    from studies._calibration_tests import warmup_bulk_tests
-    from studies._warmup import warm_kernels
+    from screwdoe.studies._calibration_tests import warmup_bulk_tests
+    from screwdoe.studies._warmup import warm_kernels
 
     if hasattr(pool, "warm_up"):
         for outcome in pool.warm_up(warm_kernels, inputs, progress, warmup_bulk_tests):
@@ -233,7 +238,7 @@ def _confirmation_from_store(spec, plan, solution: InverseSolution,
 
 def _write_material(spec, plan, analysis: CalibrationAnalysis, confirmation,
                     out_dir: Path) -> Path:  # fmt: skip
-    from studies._calibration_material import material_document, write_material
+    from screwdoe.studies._calibration_material import material_document, write_material
 
     material = build(spec, analysis.solution.best, "the best set")
     n_points = int((analysis.data["status"] == "done").sum())
@@ -245,7 +250,7 @@ def _write_material(spec, plan, analysis: CalibrationAnalysis, confirmation,
 def _write_outputs(spec, plan, analysis, confirmation, material, store: RunStore,
                    out_dir: Path) -> Path:  # fmt: skip
     """The record (JSON), the consistent samples (CSV) and the report; returns the report."""
-    from studies._calibration_report import write_calibration_report
+    from screwdoe.studies._calibration_report import write_calibration_report
 
     solution = analysis.solution
     record = {

@@ -1,14 +1,14 @@
 """One calibration point: the bulk tests of a material variant, reduced to measured quantities.
 
-`bulk_test_point` runs in worker processes (local pool or Dask) like `studies._evaluate.
+`bulk_test_point` runs in worker processes (local pool or Dask) like `screwdoe.studies._evaluate.
 simulate_point`: a module-level function of plain inputs (the material entry with the
 parameters as overrides, the coarse-graining ``scale`` and ``youngs_modulus``, each test's
-settings, the seed) returning a `studies._runner.PointOutcome`. It runs only the tests the
+settings, the seed) returning a `screwdoe.studies._runner.PointOutcome`. It runs only the tests the
 targets need (`QUANTITIES` says which test measures what), on the number of numba threads its
 inputs name. Warnings of the tests (large overlaps) go into the point's record.
 
 The tests' sizes by fidelity preset are `TEST_SETTINGS`; the parcel size and stiffness come from
-the preset resolved for the reference conveyor (`studies._calibration_plan`), so a quick
+the preset resolved for the reference conveyor (`screwdoe.studies._calibration_plan`), so a quick
 calibration measures the parcels a quick conveyor run uses.
 """
 
@@ -20,7 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from studies._runner import PointOutcome
+from screwdoe.studies._runner import PointOutcome
 
 
 @dataclass(frozen=True)
@@ -120,7 +120,7 @@ def bulk_test_point(inputs: Mapping) -> PointOutcome:
     inputs : mapping
         ``material`` (``name``, ``overrides``), ``scale``, ``youngs_modulus`` (Pa), ``tests``
         (settings by test), ``quantities``, ``seed``, ``numba_threads``
-        (`studies._calibration_plan.point_inputs`).
+        (`screwdoe.studies._calibration_plan.point_inputs`).
 
     Returns
     -------
@@ -130,7 +130,7 @@ def bulk_test_point(inputs: Mapping) -> PointOutcome:
     """
     import warnings
 
-    from studies._evaluate import build_material, point_threads
+    from screwdoe.studies._evaluate import build_material, point_threads
 
     material = build_material(inputs["material"])
     results = {}
@@ -147,7 +147,7 @@ def bulk_test_point(inputs: Mapping) -> PointOutcome:
 
 
 def _run_test(test: str, material, inputs: Mapping, settings: Mapping):
-    from solver import bulk_tests
+    from screwdoe.solver import bulk_tests
 
     common = {"scale": float(inputs["scale"]), "youngs_modulus": float(inputs["youngs_modulus"])}
     seed = int(inputs["seed"])

@@ -34,22 +34,22 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from studies._analysis import StudyAnalysis, analyse
-from studies._hashing import content_key
-from studies._multifidelity_analysis import corrected_export_refusal
-from studies._multifidelity_study import (
+from screwdoe.studies._analysis import StudyAnalysis, analyse
+from screwdoe.studies._hashing import content_key
+from screwdoe.studies._multifidelity_analysis import corrected_export_refusal
+from screwdoe.studies._multifidelity_study import (
     HIGH_ROLE,
     high_spec,
     level_label,
     run_high_stage,
     stored_selection,
 )
-from studies._plan import plan_study, point_inputs, solver_version
-from studies._report import write_report
-from studies._resolution import resolution_guard
-from studies._runner import PointTask, run_points
-from studies._spec import StudySpec, parse_spec
-from studies._store import PlannedPoint, RunStore
+from screwdoe.studies._plan import plan_study, point_inputs, solver_version
+from screwdoe.studies._report import write_report
+from screwdoe.studies._resolution import resolution_guard
+from screwdoe.studies._runner import PointTask, run_points
+from screwdoe.studies._spec import StudySpec, parse_spec
+from screwdoe.studies._store import PlannedPoint, RunStore
 
 if TYPE_CHECKING:
     import pandas as pd
@@ -96,7 +96,7 @@ def package_versions() -> dict[str, str]:
 
 
 def _default_evaluate():
-    from studies._evaluate import simulate_point
+    from screwdoe.studies._evaluate import simulate_point
 
     return simulate_point
 
@@ -119,10 +119,10 @@ def run_study(
     pool : LocalPool or DaskPool
     evaluate : callable, optional
         `evaluate(inputs) -> PointOutcome`; default the DEM simulation
-        (`studies._evaluate.simulate_point`), whose kernels are compiled once per machine
+        (`screwdoe.studies._evaluate.simulate_point`), whose kernels are compiled once per machine
         before the pool starts when numba's cache is cold.
     progress : bool
-        Progress on stderr (`studies._progress`).
+        Progress on stderr (`screwdoe.studies._progress`).
 
     Raises
     ------
@@ -192,7 +192,7 @@ def check_planned(store: RunStore, points, out_dir: Path, *, role: str | None = 
 
 def _warm_kernels(pool, inputs, progress: bool) -> None:
     """Compile the kernels once per machine of `pool` if the cache is cold (`warm_kernels`)."""
-    from studies._warmup import warm_kernels
+    from screwdoe.studies._warmup import warm_kernels
 
     if not hasattr(pool, "warm_up"):
         return
@@ -270,7 +270,7 @@ def _confirmation_task(spec: StudySpec, analysis: StudyAnalysis, store: RunStore
 
 def _confirmation_from_store(spec: StudySpec, analysis: StudyAnalysis, store: RunStore):
     """The confirmation table from the stored confirmation run at this optimum, if finished."""
-    import surrogate
+    from screwdoe import surrogate
 
     if analysis.optimum is None:
         return None
@@ -379,7 +379,7 @@ def analysis_cache_path(out_dir: Path) -> Path:
     if own:
         root = Path(own)
     else:
-        from solver._kernel_cache import user_cache_root
+        from screwdoe.solver._kernel_cache import user_cache_root
 
         root = user_cache_root() / "screwdoe"
     name = hashlib.sha256(str(Path(out_dir).resolve()).encode("utf-8")).hexdigest()[:24]
@@ -414,16 +414,15 @@ def _analyse_cached(spec: StudySpec, store: RunStore, out_dir: Path) -> StudyAna
 def analysis_source_digest() -> str:
     """SHA-256 (12 hex digits) of the source of the packages that fit, optimise and draw:
     `studies`, `surrogate` and `doe` (the solver and geometry are in every point's key)."""
-    import doe
-    import studies
-    import surrogate
+    from screwdoe import doe, studies, surrogate
+    from screwdoe.solver._kernel_cache import namespace_neutral
 
     digest = hashlib.sha256()
     for package in (doe, studies, surrogate):
         root = Path(next(iter(package.__path__)))
         for path in sorted(root.rglob("*.py")):
             digest.update(path.relative_to(root.parent).as_posix().encode())
-            digest.update(path.read_bytes())
+            digest.update(namespace_neutral(path.read_bytes()))
     return digest.hexdigest()[:12]
 
 
@@ -438,7 +437,7 @@ def export_surrogates(analysis: StudyAnalysis, directory: Path) -> list[Path]:
     A multi-fidelity study exports nothing: its corrected models have no model file, and its
     low-level models are not the answer. `NOT_EXPORTED_FILENAME` in `directory` says so.
     """
-    from surrogate import ResponseSurface
+    from screwdoe.surrogate import ResponseSurface
 
     directory.mkdir(parents=True, exist_ok=True)
     if analysis.fidelity is not None:

@@ -2,7 +2,7 @@
 
 A study checks every design point with these before its first simulation, and `simulate`
 checks its one point, so that bad input ends with one message (field, rule, value) instead of a
-run of failures. The rules are the solver's own input checks (`solver.simulate_conveyor`
+run of failures. The rules are the solver's own input checks (`screwdoe.solver.simulate_conveyor`
 validates the same way when it starts) plus one plausibility rule of the scenario:
 
 - the clearance must be smaller than the flight height (R - r, the radial depth of the flight).
@@ -23,7 +23,7 @@ def check_clearance(conveyor) -> None:
 
     Parameters
     ----------
-    conveyor : geometry.ScrewConveyor
+    conveyor : screwdoe.geometry.ScrewConveyor
 
     Raises
     ------
@@ -41,19 +41,19 @@ def check_clearance(conveyor) -> None:
 
 def check_simulation(conveyor, material, operating: Mapping, *, mode: str, fidelity,
                      seed: int = 0, pitches: int = 2) -> None:  # fmt: skip
-    """Everything `solver.simulate_conveyor` would refuse at its start, without running it.
+    """Everything `screwdoe.solver.simulate_conveyor` would refuse at its start, without running it.
 
     Parameters
     ----------
-    conveyor : geometry.ScrewConveyor
-    material : solver.materials.BulkMaterial or str
+    conveyor : screwdoe.geometry.ScrewConveyor
+    material : screwdoe.solver.materials.BulkMaterial or str
         The bulk material, or a library name.
     operating : mapping
         ``speed_rpm`` (rev/min) and optionally ``fill_level`` (fraction of the free volume),
         ``feed_rate`` (kg/s), ``duration`` (s), ``inlet`` and ``hopper`` (geometry.Hopper), as
         `simulate_conveyor` takes them.
     mode : {"periodic", "full"}
-    fidelity : str or solver._fidelity.Fidelity
+    fidelity : str or screwdoe.solver._fidelity.Fidelity
         Preset name, or a derived preset.
     seed : int
         Packing seed, >= 0.
@@ -66,7 +66,7 @@ def check_simulation(conveyor, material, operating: Mapping, *, mode: str, fidel
         Naming the field, the rule and the value.
     """
     # the solver's own input checks (one set of rules, the one simulate_conveyor applies)
-    from solver.conveyor import _check_inputs, check_inlet_inputs
+    from screwdoe.solver.conveyor import _check_inputs, check_inlet_inputs
 
     check_clearance(conveyor)
     material, speed, _, preset = _check_inputs(

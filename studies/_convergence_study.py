@@ -9,7 +9,7 @@ interrupted run resumes and a repeated one reuses every finished level.
 
 For each response the level means (replicate mean; standard error from the batch-means errors
 and, with replicates, the seed-to-seed scatter, whichever is larger) go to
-:func:`surrogate.assess_convergence` against the resolved largest parcel diameter: relative
+:func:`screwdoe.surrogate.assess_convergence` against the resolved largest parcel diameter: relative
 change between the two finest levels, monotonicity, observed order, extrapolated value and a
 grid-convergence-index band (Roache) where the sequence allows it.
 
@@ -40,7 +40,7 @@ from pathlib import Path
 
 import pandas as pd
 
-from studies._spec import (
+from screwdoe.studies._spec import (
     FIDELITIES,
     MODES,
     SpecError,
@@ -54,7 +54,7 @@ from studies._spec import (
     _string,
     inlet_table,
 )
-from studies._units import parse_length
+from screwdoe.studies._units import parse_length
 
 _TOP_KEYS = {"name", "description", "mode", "seed", "geometry", "material", "operating", "inlet",
              "responses", "convergence"}  # fmt: skip
@@ -73,7 +73,7 @@ class Level:
 
     def fidelity(self):
         """The solver Fidelity of this rung."""
-        from solver import _fidelity
+        from screwdoe.solver import _fidelity
 
         if self.parcel_diameter is None:
             return _fidelity.get(self.preset)
@@ -121,7 +121,7 @@ def parse_convergence_spec(text: str, *, source: str = "<spec>") -> ConvergenceS
     SpecError
         Naming the field, the rule and the value.
     """
-    from studies._evaluate import RESPONSE_ATTRIBUTES
+    from screwdoe.studies._evaluate import RESPONSE_ATTRIBUTES
 
     try:
         raw = tomllib.loads(text)
@@ -197,12 +197,12 @@ class ConvergencePlan:
 
 def plan_convergence(spec: ConvergenceSpec) -> ConvergencePlan:
     """Inputs of every run, each level's resolved parcel diameter; checks every run first."""
-    from geometry import ScrewConveyor
-    from solver import _fidelity
-    from studies._hashing import content_key
-    from studies._plan import check_point, point_inputs
-    from studies._resolution import point_resolution
-    from studies._store import PlannedPoint
+    from screwdoe.geometry import ScrewConveyor
+    from screwdoe.solver import _fidelity
+    from screwdoe.studies._hashing import content_key
+    from screwdoe.studies._plan import check_point, point_inputs
+    from screwdoe.studies._resolution import point_resolution
+    from screwdoe.studies._store import PlannedPoint
 
     study = spec.as_study()
     points, inputs, diameters = [], {}, []
@@ -244,7 +244,7 @@ class ConvergenceOutcome:
 
     out_dir: Path
     table: pd.DataFrame
-    evidence: Mapping  # response -> surrogate.ConvergenceEvidence
+    evidence: Mapping  # response -> screwdoe.surrogate.ConvergenceEvidence
     figures: Mapping[str, Path]
     done: int
     failed: int
@@ -292,12 +292,12 @@ def run_convergence(
     Writes ``levels.csv`` (one row per level), ``convergence.json`` (the evidence of every
     response), ``convergence.html`` and one PNG per response in ``figures/``.
     """
-    from studies._campaign import package_versions
-    from studies._runner import PointTask, run_points
-    from studies._store import RunStore
+    from screwdoe.studies._campaign import package_versions
+    from screwdoe.studies._runner import PointTask, run_points
+    from screwdoe.studies._store import RunStore
 
     if evaluate is None:
-        from studies._evaluate import simulate_point as evaluate
+        from screwdoe.studies._evaluate import simulate_point as evaluate
     out_dir = Path(out_dir)
     plan = plan_convergence(spec)
     with RunStore(out_dir) as store:
@@ -314,7 +314,7 @@ def write_convergence(spec, plan, frame, out_dir: Path, *, done: int, failed: in
     """The per-level table, the evidence per response and its files, from stored runs."""
     import json
 
-    import surrogate
+    from screwdoe import surrogate
 
     table = level_table(spec, plan, frame)
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -375,7 +375,7 @@ VERDICT_STATUS = {
 
 
 def _write_html(spec, table: pd.DataFrame, evidence, figures, path: Path) -> None:
-    from studies._html import HtmlDocument
+    from screwdoe.studies._html import HtmlDocument
 
     doc = HtmlDocument(f"Convergence: {spec.name}")
     if spec.description:

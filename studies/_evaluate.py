@@ -14,7 +14,7 @@ import contextlib
 import math
 from collections.abc import Mapping
 
-from studies._runner import PointOutcome
+from screwdoe.studies._runner import PointOutcome
 
 # response -> (attribute of ConveyorResult, attribute of its standard error, factor on the error)
 RESPONSE_ATTRIBUTES = {
@@ -31,7 +31,7 @@ RESPONSE_ATTRIBUTES = {
 
 def build_material(material: Mapping):
     """The solver's BulkMaterial for a point's material entry (name, overrides, parameters)."""
-    from solver import materials
+    from screwdoe.solver import materials
 
     if "batch_time_min" in material:
         bulk = materials.concrete(batch_time_min=float(material["batch_time_min"]))
@@ -43,9 +43,9 @@ def build_material(material: Mapping):
 
 def point_fidelity(value):
     """A point's fidelity from its inputs: a preset name, or ``{"preset", "parcel_diameter"}``
-    for a rung of a custom resolution ladder (`solver._fidelity.derive`)."""
+    for a rung of a custom resolution ladder (`screwdoe.solver._fidelity.derive`)."""
     if isinstance(value, Mapping):
-        from solver import _fidelity
+        from screwdoe.solver import _fidelity
 
         return _fidelity.derive(value["preset"], parcel_diameter=float(value["parcel_diameter"]))
     return value
@@ -59,7 +59,7 @@ def inlet_options(inputs: Mapping) -> dict:
         return {}
     hopper = None
     if inlet["kind"] == "hopper" and inlet.get("head") is not None:
-        from geometry import Hopper
+        from screwdoe.geometry import Hopper
 
         hopper = Hopper(head=float(inlet["head"]), ledge=None)
     return {"inlet": inlet["kind"], "hopper": hopper}
@@ -94,8 +94,8 @@ def simulate_point(inputs: Mapping) -> PointOutcome:
     """Simulate one point and return its responses (value, standard error) and full record."""
     import warnings
 
-    from geometry import ScrewConveyor
-    from solver import simulate_conveyor
+    from screwdoe.geometry import ScrewConveyor
+    from screwdoe.solver import simulate_conveyor
 
     conveyor = ScrewConveyor(**inputs["geometry"])
     material = build_material(inputs["material"])

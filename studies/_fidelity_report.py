@@ -3,7 +3,7 @@ corrected model.
 
 Every number comes from the store (costs, the high-point selection) or from the fitted
 `surrogate.MultiFidelity` models (`summary`, `shared_points`, `main_effects`, `coefficients`,
-`loo`) and `studies._multifidelity_analysis.conclusions`; nothing is recomputed here.
+`loo`) and `screwdoe.studies._multifidelity_analysis.conclusions`; nothing is recomputed here.
 """
 
 from __future__ import annotations
@@ -12,16 +12,16 @@ from pathlib import Path
 
 import pandas as pd
 
-from studies._html import HtmlDocument
-from studies._multifidelity_analysis import (
+from screwdoe.studies._html import HtmlDocument
+from screwdoe.studies._multifidelity_analysis import (
     SETTING_CHANGE_CODED,
     conclusions,
     corrected_export_refusal,
 )
-from studies._multifidelity_study import level_costs
-from studies._report import _label, _units
-from studies._spec import StudySpec
-from surrogate import display_name
+from screwdoe.studies._multifidelity_study import level_costs
+from screwdoe.studies._report import _label, _units
+from screwdoe.studies._spec import StudySpec
+from screwdoe.surrogate import display_name
 
 
 def fidelity_text(spec: StudySpec) -> str:
@@ -107,7 +107,7 @@ def fidelity_section(
 def _resolution(doc: HtmlDocument, spec: StudySpec) -> None:
     """The resolution guard's flags at the high fidelity (the low ones are in each response's
     section)."""
-    from studies._report import resolution_flags
+    from screwdoe.studies._report import resolution_flags
 
     for flag in resolution_flags(spec, spec.multifidelity.high):
         doc.verdict("warn", "Not resolved at the high fidelity either", [flag.message()])

@@ -10,7 +10,13 @@ from __future__ import annotations
 
 import importlib.util
 
-PACKAGES = ("geometry", "solver", "doe", "surrogate", "studies")
+PACKAGES = (
+    "screwdoe.geometry",
+    "screwdoe.solver",
+    "screwdoe.doe",
+    "screwdoe.surrogate",
+    "screwdoe.studies",
+)
 
 
 def broken_packages() -> list[str]:

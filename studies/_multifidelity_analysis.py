@@ -1,7 +1,7 @@
 """The corrected models of a multi-fidelity study, their verdicts, and what they change.
 
 Each response's low-level response surface (fitted on every design point, as in any study) is
-corrected with the high points: ``high ~ rho * low + delta(x)`` (`surrogate.MultiFidelity`,
+corrected with the high points: ``high ~ rho * low + delta(x)`` (`screwdoe.surrogate.MultiFidelity`,
 delta as the spec says). The corrected model drives the optimisation, the optimum's
 prediction intervals and the confirmation.
 
@@ -31,8 +31,8 @@ from dataclasses import dataclass, replace
 import numpy as np
 import pandas as pd
 
-from studies._plan import doe_factors
-from studies._spec import StudySpec
+from screwdoe.studies._plan import doe_factors
+from screwdoe.studies._spec import StudySpec
 
 #: Two optima whose settings differ by less than this (coded units, per factor) are the same
 #: design: 0.1 is 5 % of a factor's range, below what a conveyor is built to; the optimiser's own
@@ -70,14 +70,14 @@ class CorrectedVerdict:
     @property
     def text(self) -> str:
         """One sentence: the verdict and the statements of the checks that set it."""
-        from surrogate._verdict import verdict_sentence
+        from screwdoe.surrogate._verdict import verdict_sentence
 
         label = f"{self.response} (corrected)"
         return verdict_sentence(label, self.verdict, self.status, self.checks)
 
     def to_frame(self) -> pd.DataFrame:
         """One row per check: status, statement, rule."""
-        from surrogate._verdict import checks_frame
+        from screwdoe.surrogate._verdict import checks_frame
 
         return checks_frame(self.checks)
 
@@ -88,7 +88,7 @@ class CorrectedFit:
 
     name: str
     unit: str | None
-    model: object | None  # surrogate.MultiFidelity
+    model: object | None  # screwdoe.surrogate.MultiFidelity
     n_points: int
     error: str | None = None
     warnings: tuple[str, ...] = ()
@@ -106,7 +106,7 @@ class FidelityAnalysis:
     high_data : pandas.DataFrame
         The finished high points (the store's rows of role "high").
     corrected : dict of str -> CorrectedFit
-    low_optimum : surrogate.Optimum or None
+    low_optimum : screwdoe.surrogate.Optimum or None
         The optimum of the low-level models alone (for the comparison; the study's optimum is
         the corrected one).
     low_optimum_error : str or None
@@ -122,7 +122,7 @@ class FidelityAnalysis:
 
 def corrected_verdict(model, alpha: float) -> CorrectedVerdict:
     """The verdict of a fitted `surrogate.MultiFidelity` (rules in the module docstring)."""
-    from surrogate._verdict import VERDICTS, Check
+    from screwdoe.surrogate._verdict import VERDICTS, Check
 
     loo = model.loo()
     finite = np.isfinite(loo.residuals)
@@ -203,14 +203,14 @@ def fit_corrected(
     ----------
     spec : StudySpec
         A multi-fidelity study.
-    low_fit : studies._analysis.ResponseFit
+    low_fit : screwdoe.studies._analysis.ResponseFit
         The response's low-level fit.
     low, high : pandas.DataFrame
         Finished design points and finished high points (natural units and responses).
     alpha : float
         Significance level of the verdict.
     """
-    import surrogate
+    from screwdoe import surrogate
 
     name = low_fit.name
     if low_fit.model is None:
@@ -241,7 +241,7 @@ def fit_corrected(
 def analyse_fidelity(
     spec: StudySpec, fits: dict, low: pd.DataFrame, high: pd.DataFrame | None, alpha: float
 ) -> FidelityAnalysis:
-    """Every response's corrected model (the optimum is added by `studies._analysis`)."""
+    """Every response's corrected model (the optimum is added by `screwdoe.studies._analysis`)."""
     mf = spec.multifidelity
     if high is None or not len(high):
         high = pd.DataFrame(columns=["status"])
@@ -254,7 +254,7 @@ def corrected_extrapolation(low_model, model, settings: dict):
     """Extrapolation flags of a corrected model at `settings`: the hull distance of the low
     design (the region the correction covers) and the corrected prediction against the range
     of the high observations; None when the low model is not a response surface."""
-    import surrogate
+    from screwdoe import surrogate
 
     if not isinstance(low_model, surrogate.ResponseSurface):
         return None
@@ -280,7 +280,7 @@ def conclusions(spec: StudySpec, analysis) -> pd.DataFrame:
     Parameters
     ----------
     spec : StudySpec
-    analysis : studies._analysis.StudyAnalysis
+    analysis : screwdoe.studies._analysis.StudyAnalysis
         Of a multi-fidelity study (``analysis.fidelity`` set).
 
     Returns
@@ -362,7 +362,7 @@ def conclusions(spec: StudySpec, analysis) -> pd.DataFrame:
             _interval_text(cp["mean"], cp["lower"], cp["upper"]),
             outside,
         )
-    from surrogate import composite_desirability
+    from screwdoe.surrogate import composite_desirability
 
     d_at_low = {name: float(goal(corrected_at_low[name])) for name, goal in opt.goals.items()}
     D_at_low = float(composite_desirability(d_at_low, opt.goals))

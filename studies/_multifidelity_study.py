@@ -29,11 +29,11 @@ from dataclasses import dataclass, replace
 import numpy as np
 import pandas as pd
 
-from studies._hashing import content_key
-from studies._plan import StudyPlan, check_point, point_inputs
-from studies._runner import CampaignProgress, PointTask, run_points
-from studies._spec import SpecError, StudySpec
-from studies._store import RunStore
+from screwdoe.studies._hashing import content_key
+from screwdoe.studies._plan import StudyPlan, check_point, point_inputs
+from screwdoe.studies._runner import CampaignProgress, PointTask, run_points
+from screwdoe.studies._spec import SpecError, StudySpec
+from screwdoe.studies._store import RunStore
 
 log = logging.getLogger("screwdoe.multifidelity")
 
@@ -58,7 +58,7 @@ class HighSelection:
         Response whose low values entered the D-criterion.
     log_det, d_efficiency : float
         ``log det(X'X)`` and ``det(X'X)^(1/p) / n`` of ``X = [low, 1, x]`` (linear) or
-        ``[low, 1]`` (constant) on the subset (`surrogate.HighPointSelection`).
+        ``[low, 1]`` (constant) on the subset (`screwdoe.surrogate.HighPointSelection`).
     n_candidates : int
         Finished low design points the subset was chosen from.
     delta : {"linear", "constant"}
@@ -105,7 +105,7 @@ def selection_delta(n_points: int, n_factors: int) -> str:
     whenever `n_points` can fit it, whatever `multifidelity.delta` is (see the module
     docstring), else the constant delta (only a constant `multifidelity.delta` accepts fewer
     than ``n_factors + 3`` points)."""
-    from surrogate import min_high_points
+    from screwdoe.surrogate import min_high_points
 
     return "linear" if n_points >= min_high_points("linear", n_factors) else "constant"
 
@@ -182,7 +182,7 @@ def select_high(spec: StudySpec, plan: StudyPlan, low: pd.DataFrame) -> HighSele
         When fewer low points finished with the selection response than the high stage needs,
         or no centre run is among them.
     """
-    import surrogate
+    from screwdoe import surrogate
 
     mf = spec.multifidelity
     response = mf.select_on
@@ -267,7 +267,7 @@ def run_high_stage(
         )
     planned, tasks = high_points(spec, plan, selection)
     store.plan(planned)
-    from studies._campaign import check_planned
+    from screwdoe.studies._campaign import check_planned
 
     check_planned(store, planned, store.path.parent, role=HIGH_ROLE, what="high points",
                   results="high-fidelity results")  # fmt: skip

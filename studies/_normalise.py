@@ -19,7 +19,7 @@ import math
 import numpy as np
 import pandas as pd
 
-from studies._spec import StudySpec, outer_factors
+from screwdoe.studies._spec import StudySpec, outer_factors
 
 
 def normalised_responses(spec: StudySpec) -> list:

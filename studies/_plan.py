@@ -20,9 +20,9 @@ from pathlib import Path
 
 import pandas as pd
 
-from studies._hashing import content_key
-from studies._spec import SpecError, StudySpec
-from studies._store import PlannedPoint
+from screwdoe.studies._hashing import content_key
+from screwdoe.studies._spec import SpecError, StudySpec
+from screwdoe.studies._store import PlannedPoint
 
 DESIGN_GENERATORS = {
     "ccd": "central_composite",
@@ -41,7 +41,7 @@ DESIGN_GENERATORS = {
 class StudyPlan:
     """The design and the inputs of every point (design points first, then replicates)."""
 
-    design: object  # doe.Design
+    design: object  # screwdoe.doe.Design
     points: tuple[PlannedPoint, ...]
     inputs: Mapping[str, Mapping]  # key -> simulation inputs
 
@@ -75,16 +75,15 @@ def solver_version() -> str:
 
 @functools.cache
 def _source_digest() -> str:
-    import geometry
-    import solver
-    from solver._kernel_cache import source_digest
+    from screwdoe import geometry, solver
+    from screwdoe.solver._kernel_cache import source_digest
 
     return source_digest(*(Path(package.__file__).parent for package in (geometry, solver)))
 
 
 def doe_factors(spec: StudySpec) -> list:
-    """The spec's factors as doe.Factor objects, in the units the study file uses."""
-    import doe
+    """The spec's factors as screwdoe.doe.Factor objects, in the units the study file uses."""
+    from screwdoe import doe
 
     return [doe.Factor(f.name, f.low, f.high, unit=f.unit) for f in spec.factors]
 
@@ -93,8 +92,8 @@ def make_design(spec: StudySpec):
     """Run the design generator named by `[design] type` with the table's other options.
 
     A crossed design runs its inner and outer parts' generators on their own factors
-    (`[design.inner]`, `[design.outer]`) and crosses them (`doe.crossed`)."""
-    import doe
+    (`[design.inner]`, `[design.outer]`) and crosses them (`screwdoe.doe.crossed`)."""
+    from screwdoe import doe
 
     if spec.design["type"] != "crossed":
         return _generate(doe_factors(spec), spec.design, "design")
@@ -114,7 +113,7 @@ def make_design(spec: StudySpec):
 
 
 def _generate(factors: list, table, where: str):
-    import doe
+    from screwdoe import doe
 
     options = {k: v for k, v in table.items() if k != "type"}
     generator = getattr(doe, DESIGN_GENERATORS[table["type"]])
@@ -190,14 +189,14 @@ def check_point(inputs: Mapping, where: str) -> None:
     SpecError
         "<where>: <field> must ..., got <value>" for the first rule the point breaks.
     """
-    from geometry import ScrewConveyor
-    from studies._checks import check_simulation
-    from studies._evaluate import build_material, inlet_options
+    from screwdoe.geometry import ScrewConveyor
+    from screwdoe.studies._checks import check_simulation
+    from screwdoe.studies._evaluate import build_material, inlet_options
 
     fidelity = inputs["fidelity"]
     try:
         if isinstance(fidelity, Mapping):  # a rung of a custom resolution ladder
-            from studies._evaluate import point_fidelity
+            from screwdoe.studies._evaluate import point_fidelity
 
             fidelity = point_fidelity(fidelity)
         conveyor = ScrewConveyor(**inputs["geometry"])
@@ -221,11 +220,11 @@ def check_material(spec: StudySpec) -> None:
     ------
     SpecError
         "material.name must be one of ..., got ..." for an unknown name (a name ending in
-        ".toml" is a material file, `solver.materials.load`);
+        ".toml" is a material file, `screwdoe.solver.materials.load`);
         "material.overrides: ..." for an override the material refuses.
     """
-    from solver import materials
-    from studies._evaluate import build_material
+    from screwdoe.solver import materials
+    from screwdoe.studies._evaluate import build_material
 
     name = spec.material["name"]
     if name not in materials.names() and not name.endswith(".toml"):
@@ -334,7 +333,7 @@ def plan_study(spec: StudySpec) -> StudyPlan:
         inputs[key] = point
     plan = StudyPlan(design=design, points=tuple(points), inputs=inputs)
     if spec.multifidelity is not None:
-        from studies._multifidelity_study import check_plan
+        from screwdoe.studies._multifidelity_study import check_plan
 
         check_plan(spec, plan)
     return plan

@@ -15,11 +15,11 @@ matplotlib.use("Agg")
 
 import pandas as pd  # noqa: E402
 
-from studies._analysis import StudyAnalysis, study_confirmation_verdict  # noqa: E402
-from studies._html import HtmlDocument  # noqa: E402
-from studies._normalise import add_normalised, sweeps  # noqa: E402
-from studies._spec import StudySpec, baseline_design, outer_factors  # noqa: E402
-from surrogate import display_name, format_p  # noqa: E402
+from screwdoe.studies._analysis import StudyAnalysis, study_confirmation_verdict  # noqa: E402
+from screwdoe.studies._html import HtmlDocument  # noqa: E402
+from screwdoe.studies._normalise import add_normalised, sweeps  # noqa: E402
+from screwdoe.studies._spec import StudySpec, baseline_design, outer_factors  # noqa: E402
+from screwdoe.surrogate import display_name, format_p  # noqa: E402
 
 log = logging.getLogger("screwdoe.report")
 
@@ -45,15 +45,15 @@ def write_report(
     ----------
     spec : StudySpec
     analysis : StudyAnalysis
-        Fits and optimum (`studies._analysis.analyse`).
+        Fits and optimum (`screwdoe.studies._analysis.analyse`).
     points : DataFrame
         All design points (`RunStore.points_frame()`), finished or not.
-    confirmation : surrogate.Confirmation or None
+    confirmation : screwdoe.surrogate.Confirmation or None
     study_row : dict
         The store's study record (versions, creation time).
     high_points : DataFrame, optional
         A multi-fidelity study's high points (`RunStore.points_frame("high")`).
-    selection : studies._multifidelity_study.HighSelection, optional
+    selection : screwdoe.studies._multifidelity_study.HighSelection, optional
         Its recorded high-point selection.
     wall_regions : DataFrame, optional
         Every finished point's screw loads per pitch and surface class
@@ -74,7 +74,7 @@ def write_report(
     if baseline_design(spec.design):
         _sensitivity(doc, spec, analysis, points, figures)
     if analysis.fidelity is not None:
-        from studies._fidelity_report import fidelity_section
+        from screwdoe.studies._fidelity_report import fidelity_section
 
         fidelity_section(doc, spec, analysis, points, high_points, selection, figures)
     flags = resolution_flags(spec)
@@ -91,8 +91,8 @@ def write_report(
 def resolution_flags(spec: StudySpec, fidelity: str | None = None) -> list:
     """The resolution guard's flags of the spec's design at `fidelity` (default its own; none
     for a spec whose points cannot be planned here, e.g. an unknown material)."""
-    from studies._plan import plan_study
-    from studies._resolution import resolution_guard
+    from screwdoe.studies._plan import plan_study
+    from screwdoe.studies._resolution import resolution_guard
 
     try:
         return resolution_guard(spec, plan_study(spec), fidelity)
@@ -129,7 +129,7 @@ def _fidelity_words(spec: StudySpec) -> str:
     """The study's fidelity: its preset, or both levels of a multi-fidelity study."""
     if spec.multifidelity is None:
         return spec.fidelity
-    from studies._fidelity_report import fidelity_text
+    from screwdoe.studies._fidelity_report import fidelity_text
 
     return fidelity_text(spec)
 
@@ -137,7 +137,7 @@ def _fidelity_words(spec: StudySpec) -> str:
 def _high_finished(spec: StudySpec, high: pd.DataFrame | None) -> str:
     if spec.multifidelity is None:
         return ""
-    from studies._fidelity_report import high_points_finished
+    from screwdoe.studies._fidelity_report import high_points_finished
 
     return high_points_finished(spec, high)
 
@@ -325,8 +325,8 @@ def _sensitivity(
 def _estimability_note(spec: StudySpec, analysis: StudyAnalysis) -> str | None:
     """Say whether a full quadratic surface can be fitted to this design (an OFAT inner array
     cannot estimate the interactions of its own factors)."""
-    import surrogate
-    from studies._plan import doe_factors
+    from screwdoe import surrogate
+    from screwdoe.studies._plan import doe_factors
 
     data = analysis.data
     response = next((r.name for r in spec.responses if r.name in data), None)
@@ -401,12 +401,12 @@ def _sweep_plot(spec, swept: dict, column: str, outer: list, label: str, path: P
 def _response(
     doc: HtmlDocument, spec: StudySpec, fit, figures: Path, analysis: StudyAnalysis, flags=()
 ) -> None:
-    from surrogate import ResponseSurface, write_standard_plots
+    from screwdoe.surrogate import ResponseSurface, write_standard_plots
 
     doc.heading(f"Response: {fit.name}{f' [{fit.unit}]' if fit.unit else ''}")
     units = _units(spec)
     if analysis.fidelity is not None:
-        from studies._fidelity_report import corrected_response
+        from screwdoe.studies._fidelity_report import corrected_response
 
         low = spec.multifidelity.low
         doc.paragraph(
@@ -759,7 +759,7 @@ def _wear(doc, spec: StudySpec, wall_regions: pd.DataFrame, points: pd.DataFrame
           confirmation_key: str | None, figures: Path) -> None:  # fmt: skip
     """The "Where the screw wears" section: each fidelity level's points, and the per-pitch
     loads of the confirmation run (else the first centre point)."""
-    from studies._wear_report import wear_section
+    from screwdoe.studies._wear_report import wear_section
 
     roles = wall_regions["role"] if len(wall_regions) else pd.Series(dtype=str)
     levels = [(spec.fidelity, wall_regions[roles == "design"], resolution_flags(spec))]

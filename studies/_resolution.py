@@ -14,13 +14,13 @@ from __future__ import annotations
 from collections.abc import Mapping
 from dataclasses import dataclass
 
-from studies._spec import RESPONSE_FIELDS
+from screwdoe.studies._spec import RESPONSE_FIELDS
 
 #: Responses that act through the flight-housing gap (leakage, rim drag, rim wear): every
 #: conveyor response a spec can name.
 GAP_RESPONSES = RESPONSE_FIELDS
 
-#: The ladder from coarse to fine (solver._fidelity presets).
+#: The ladder from coarse to fine (screwdoe.solver._fidelity presets).
 LADDER = ("smoke", "quick", "fine", "paper")
 
 
@@ -111,9 +111,9 @@ class ResolutionFlag:
 def point_resolution(inputs: Mapping, fidelity) -> tuple[float, float]:
     """(largest parcel diameter, clearance) in m of one point's inputs at ``fidelity`` (a
     preset name, a Fidelity, or a point's ``{"preset", "parcel_diameter"}`` form)."""
-    from geometry import ScrewConveyor
-    from solver import _fidelity
-    from studies._evaluate import build_material, point_fidelity
+    from screwdoe.geometry import ScrewConveyor
+    from screwdoe.solver import _fidelity
+    from screwdoe.studies._evaluate import build_material, point_fidelity
 
     conveyor = ScrewConveyor(**inputs["geometry"])
     material = build_material(inputs["material"])
@@ -138,7 +138,7 @@ def resolution_guard(spec, plan, fidelity: str | None = None) -> list[Resolution
     Parameters
     ----------
     spec : studies.StudySpec
-    plan : studies._plan.StudyPlan
+    plan : screwdoe.studies._plan.StudyPlan
     fidelity : str, optional
         Defaults to the spec's fidelity.
     """

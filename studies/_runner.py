@@ -20,8 +20,8 @@ from concurrent.futures import as_completed as _futures_as_completed
 from dataclasses import dataclass
 from multiprocessing import get_context
 
-from studies._progress import PointProgress
-from studies._store import RunStore
+from screwdoe.studies._progress import PointProgress
+from screwdoe.studies._store import RunStore
 
 log = logging.getLogger("screwdoe.runner")
 
@@ -99,7 +99,7 @@ class LocalPool:
         Worker processes; default: the machine's cores.
     threads_per_worker : int, optional
         numba threads each worker may use; default 1 (a design point runs on one thread,
-        studies._evaluate). workers x threads_per_worker should not exceed the cores.
+        screwdoe.studies._evaluate). workers x threads_per_worker should not exceed the cores.
     """
 
     def __init__(self, workers: int | None = None, threads_per_worker: int | None = None):
@@ -228,7 +228,7 @@ def run_points(
         Extra attempts for a failing point before it is recorded as failed.
     progress : bool
         Show the progress (done / running / failed, ETA) on stderr: a bar on a terminal, one
-        line per finished point otherwise (`studies._progress.PointProgress`).
+        line per finished point otherwise (`screwdoe.studies._progress.PointProgress`).
     label : str
         What the points are, in the progress output.
 

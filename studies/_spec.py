@@ -16,7 +16,7 @@ design with baseline points (`ofat`, or `crossed` with an `ofat` inner part).
 
 `[multifidelity]` makes a two-level study (`MultiFidelitySpec`): every design point runs at the
 `low` preset, a subset of `high_points` of them also at the finer `high` preset, and each
-response gets a correction model high ~ rho * low + delta(x) (`surrogate.MultiFidelity`)::
+response gets a correction model high ~ rho * low + delta(x) (`screwdoe.surrogate.MultiFidelity`)::
 
     [multifidelity]
     low = "quick"            # every design point
@@ -39,7 +39,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from studies._units import parse_length, units_per_metre
+from screwdoe.studies._units import parse_length, units_per_metre
 
 GEOMETRY_LENGTHS = (
     "screw_diameter",
@@ -78,7 +78,7 @@ DESIGN_TYPES = ("ccd", "bbd", "ff", "frac", "pb", "lhs", "ofat", "grid", "crosse
 #: design types that may be the inner or outer part of a crossed design
 PART_TYPES = DESIGN_TYPES[:-1]
 NORMALISATIONS = ("baseline",)
-#: response transforms of a polynomial surrogate (surrogate.ResponseSurface's `transform`)
+#: response transforms of a polynomial surrogate (screwdoe.surrogate.ResponseSurface's `transform`)
 TRANSFORMS = ("none", "log", "boxcox")
 MODES = ("periodic", "full")
 FIDELITIES = ("smoke", "quick", "fine", "paper")
@@ -86,7 +86,7 @@ SURROGATES = ("linear", "interaction", "quadratic", "cubic", "gp", "rbf", "power
 GOAL_KINDS = ("max", "min", "target", "range")
 #: inlets of a full-mode study (solver.simulate_conveyor's `inlet`; "fed" needs a feed rate)
 INLETS = ("hopper", "flooded")
-#: correction models of a multi-fidelity study (surrogate.MultiFidelity's `delta`)
+#: correction models of a multi-fidelity study (screwdoe.surrogate.MultiFidelity's `delta`)
 DELTAS = ("constant", "linear", "gp", "auto")
 
 _TOP_KEYS = {
@@ -188,7 +188,7 @@ class MultiFidelitySpec:
         """Design points that run at the high level for `n_factors` factors."""
         if self.high_points != "auto":
             return int(self.high_points)
-        from surrogate import min_high_points
+        from screwdoe.surrogate import min_high_points
 
         return min_high_points(self.delta, n_factors)
 
@@ -613,8 +613,8 @@ def _goals(items, responses: set[str]) -> tuple[GoalSpec, ...]:
 
 def _multifidelity(table, responses: tuple[ResponseSpec, ...], n_factors: int) -> MultiFidelitySpec:
     """The `[multifidelity]` table; the rules that need the design (its size, a centre point)
-    are checked when the study is planned (`studies._multifidelity_study.check_plan`)."""
-    from surrogate import min_high_points
+    are checked when the study is planned (`screwdoe.studies._multifidelity_study.check_plan`)."""
+    from screwdoe.surrogate import min_high_points
 
     _check_table("multifidelity", table)
     _check_keys(

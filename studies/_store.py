@@ -80,7 +80,7 @@ class PlannedPoint:
     Attributes
     ----------
     key : str
-        Hash of everything that determines the point's result (see `studies._hashing`).
+        Hash of everything that determines the point's result (see `screwdoe.studies._hashing`).
     design_index : int
         Row of the design (0-based, standard order) or of the confirmation list.
     role : str

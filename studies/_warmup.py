@@ -67,10 +67,10 @@ def _solver_dispatchers() -> list:
 
     from numba.core.dispatcher import Dispatcher
 
-    import solver
+    from screwdoe import solver
 
     found = {}
-    for info in pkgutil.walk_packages(solver.__path__, prefix="solver."):
+    for info in pkgutil.walk_packages(solver.__path__, prefix="screwdoe.solver."):
         try:
             module = importlib.import_module(info.name)
         except ImportError:  # an optional dependency missing: no kernels of ours there
@@ -114,13 +114,13 @@ def warm_kernels(inputs: Mapping, announce: bool = True, run=None) -> WarmUp:
     Parameters
     ----------
     inputs : mapping
-        A design point's simulation inputs (`studies._plan.point_inputs`); it is run at
+        A design point's simulation inputs (`screwdoe.studies._plan.point_inputs`); it is run at
         `WARMUP_FIDELITY`, its result discarded.
     announce : bool
         Say on stderr that the kernels are being compiled (minutes) and how long it took.
     run : callable, optional
         ``run(inputs)`` compiles them instead (a point of another kind, e.g. a calibration's
-        bulk tests, `studies._calibration_tests.warmup_bulk_tests`).
+        bulk tests, `screwdoe.studies._calibration_tests.warmup_bulk_tests`).
 
     Returns
     -------
@@ -144,7 +144,7 @@ def warm_kernels(inputs: Mapping, announce: bool = True, run=None) -> WarmUp:
             file=sys.stderr,
             flush=True,
         )
-    from studies._evaluate import simulate_point
+    from screwdoe.studies._evaluate import simulate_point
 
     error = None
     try:

@@ -1,6 +1,6 @@
 """The report's "Where the screw wears" section: shear work and drive torque per surface class of
 the screw (pushing face, trailing face, flight tip, root, shaft, ends), from every finished point's
-steady-window loads (`RunStore.wall_regions_frame`, made by `solver._wall_regions`).
+steady-window loads (`RunStore.wall_regions_frame`, made by `screwdoe.solver._wall_regions`).
 
 Seed 004 found the blade's outer edge (the flight tip facing the housing) worn most; the section
 says whether the study agrees, point by point, and flags the points whose parcels do not fit the
@@ -15,7 +15,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
 
-from studies._html import HtmlDocument
+from screwdoe.studies._html import HtmlDocument
 
 #: Surface class -> the words the report uses, in table order.
 SURFACE_LABELS = {

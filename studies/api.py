@@ -17,10 +17,10 @@ from typing import TYPE_CHECKING
 if TYPE_CHECKING:
     import pandas as pd
 
-    from studies._analysis import StudyAnalysis
-    from studies._campaign import StudyOutcome
-    from studies._spec import StudySpec
-    from studies._store import StoreProgress
+    from screwdoe.studies._analysis import StudyAnalysis
+    from screwdoe.studies._campaign import StudyOutcome
+    from screwdoe.studies._spec import StudySpec
+    from screwdoe.studies._store import StoreProgress
 
 
 def run_study(
@@ -42,7 +42,7 @@ def run_study(
     Parameters
     ----------
     spec : str, path-like or StudySpec
-        The study file (TOML), or a study already read (`studies._spec.load_spec`).
+        The study file (TOML), or a study already read (`screwdoe.studies._spec.load_spec`).
     out : str or path-like, optional
         The output directory (store, report, surrogates); default ``results/<study name>``.
     fidelity : {"smoke", "quick", "fine", "paper"}, optional
@@ -76,10 +76,10 @@ def run_study(
     FileNotFoundError
         When the study file does not exist.
     """
-    from studies._campaign import run_study as run_campaign
-    from studies._paths import output_directory
-    from studies._runner import DaskPool, LocalPool
-    from studies._store import STORE_FILENAME
+    from screwdoe.studies._campaign import run_study as run_campaign
+    from screwdoe.studies._paths import output_directory
+    from screwdoe.studies._runner import DaskPool, LocalPool
+    from screwdoe.studies._store import STORE_FILENAME
 
     spec = _spec_of(spec)
     if fidelity is not None:
@@ -131,7 +131,7 @@ class StudyResults:
     analysis : StudyAnalysis or None
         The fits of every response (``analysis.fits[name].model``) and the optimum, as the
         report shows them; None when no design point has finished.
-    confirmation : surrogate.Confirmation or None
+    confirmation : screwdoe.surrogate.Confirmation or None
         The confirmation run at the optimum, when it has finished.
     """
 
@@ -189,9 +189,9 @@ def load_results(out_dir: str | os.PathLike, *, analyse: bool = True) -> StudyRe
     ValueError
         When the store holds no study.
     """
-    from studies._campaign import _analyse_cached, _confirmation_from_store
-    from studies._spec import parse_spec
-    from studies._store import STORE_FILENAME, RunStore
+    from screwdoe.studies._campaign import _analyse_cached, _confirmation_from_store
+    from screwdoe.studies._spec import parse_spec
+    from screwdoe.studies._store import STORE_FILENAME, RunStore
 
     directory = _path("out_dir", out_dir)
     try:
@@ -224,7 +224,7 @@ def load_results(out_dir: str | os.PathLike, *, analyse: bool = True) -> StudyRe
 
 
 def _spec_of(spec) -> StudySpec:
-    from studies._spec import StudySpec, load_spec
+    from screwdoe.studies._spec import StudySpec, load_spec
 
     if isinstance(spec, StudySpec):
         return spec

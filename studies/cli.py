@@ -48,9 +48,9 @@ def _available_commands():
     commands = []
     for module_name in COMMAND_MODULES:
         try:
-            module = importlib.import_module(f"studies.commands.{module_name}")
+            module = importlib.import_module(f"screwdoe.studies.commands.{module_name}")
         except ModuleNotFoundError as exc:
-            if exc.name == f"studies.commands.{module_name}":
+            if exc.name == f"screwdoe.studies.commands.{module_name}":
                 continue  # not built yet
             raise
         commands.append(module)
@@ -118,7 +118,7 @@ def main(argv: list[str] | None = None) -> int:
 
 def _main(argv: list[str] | None) -> int:
     try:
-        from studies._installation import broken_packages
+        from screwdoe.studies._installation import broken_packages
 
         problems = broken_packages()
         if problems:

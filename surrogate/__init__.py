@@ -1,6 +1,6 @@
 """screwdoe surrogate package: response surfaces, ANOVA, alternative surrogates and export.
 
-Public names are imported lazily (PEP 562) so that ``import surrogate.runtime`` -- the
+Public names are imported lazily (PEP 562) so that ``import screwdoe.surrogate.runtime`` -- the
 numpy-only loader used in controllers -- does not pull in pandas, scipy or statsmodels.
 To export a new name, add ``"Name": "._module"`` to ``_LAZY`` (no eager imports here).
 """
@@ -88,7 +88,7 @@ def __getattr__(name: str):
     try:
         module = _LAZY[name]
     except KeyError:
-        raise AttributeError(f"module 'surrogate' has no attribute {name!r}") from None
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}") from None
     value = getattr(importlib.import_module(module, __name__), name)
     globals()[name] = value
     return value

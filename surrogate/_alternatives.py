@@ -591,7 +591,7 @@ def compare(
         fits a deep copy. A sequence is named by ``repr``.
     data : pandas.DataFrame
     response : str
-    factors : sequence of doe.Factor or str
+    factors : sequence of screwdoe.doe.Factor or str
     cv : "loo" or int
         Leave-one-out or k-fold (k >= 2, shuffled with `seed`).
     seed : int

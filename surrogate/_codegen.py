@@ -7,7 +7,7 @@ digits (round-trip exact for float64). Comments give every input's and the outpu
 
 Two region checks come with the value. The fitted range is the bounding box of the runs. The
 region the design supports is smaller: the convex hull of the runs in coded units
-(`surrogate._extrapolation.DesignRegion`; an inscribed central composite design leaves the
+(`screwdoe.surrogate._extrapolation.DesignRegion`; an inscribed central composite design leaves the
 corners of its box unsampled). It is written as the hull's facets, ``n_f . c + e_f <= 0`` for
 every facet f (unit normals, coded units), a point being outside when some facet exceeds
 `HULL_ATOL`. Runs that span fewer dimensions than the factors have no such facets; the box is

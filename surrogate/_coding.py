@@ -61,7 +61,7 @@ class FactorCoding:
 
     @classmethod
     def from_any(cls, factor) -> FactorCoding:
-        """Coding of a ``doe.Factor``-like object (name/low/high) or of a column name.
+        """Coding of a ``screwdoe.doe.Factor``-like object (name/low/high) or of a column name.
 
         A plain string names a column that is already coded (centre 0, half-range 1).
 
@@ -78,7 +78,7 @@ class FactorCoding:
             name, low, high = str(factor.name), float(factor.low), float(factor.high)
         except AttributeError:
             raise ValueError(
-                f"factors must be doe.Factor objects (name, low, high) or column names, "
+                f"factors must be screwdoe.doe.Factor objects (name, low, high) or column names, "
                 f"got {factor!r}"
             ) from None
         if not high > low:

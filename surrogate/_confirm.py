@@ -102,7 +102,7 @@ def confirm(opt, run: Callable[[dict], Mapping[str, float]]) -> Confirmation:
         ``run(natural_settings: dict[str, float]) -> dict[str, float]``: simulates at the
         settings (natural units, fixed factors included) and returns the simulated response
         values by name (or an object with ``to_dict()`` giving them, such as a
-        ``solver.ConveyorResult``); it must return every response that has a prediction.
+        ``screwdoe.solver.ConveyorResult``); it must return every response that has a prediction.
 
     Returns
     -------
@@ -120,7 +120,7 @@ def confirm(opt, run: Callable[[dict], Mapping[str, float]]) -> Confirmation:
     settings = {str(k): float(v) for k, v in opt.natural.items()}
     simulated = run(dict(settings))
     if not isinstance(simulated, Mapping) and callable(getattr(simulated, "to_dict", None)):
-        simulated = simulated.to_dict()  # e.g. a solver.ConveyorResult
+        simulated = simulated.to_dict()  # e.g. a screwdoe.solver.ConveyorResult
     if not isinstance(simulated, Mapping):
         raise ValueError(
             f"run must return a mapping of response name -> value, got {type(simulated)}"

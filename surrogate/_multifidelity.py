@@ -642,7 +642,7 @@ class MultiFidelity:
             High-fidelity runs: factor columns in natural units and the response.
         response : str, optional
             Response column of `high`; default the low model's ``response_``.
-        factors : sequence of doe.Factor, FactorCoding or str, optional
+        factors : sequence of screwdoe.doe.Factor, FactorCoding or str, optional
             Factor coding; default the low model's ``factors_``.
         low_points : pandas.DataFrame, optional
             The low design (factor columns, natural units); default the low model's ``data_``.

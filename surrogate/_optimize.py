@@ -971,7 +971,7 @@ def optimize(
         one column per factor, in natural units, and return one value per row.
     goals : mapping of response name -> Goal
         `Maximize`, `Minimize`, `Target` or `InRange` per response; every goal needs a model.
-    factors : sequence of doe.Factor or str
+    factors : sequence of screwdoe.doe.Factor or str
         Factors to search over (``name``, ``low``, ``high``; coded by their range), or column
         names taken as already coded (natural = coded).
     region : {"cube", "sphere"}, default "cube"

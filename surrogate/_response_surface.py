@@ -225,7 +225,7 @@ class ResponseSurface:
             One row per run, in run order; natural units.
         response : str
             Response column.
-        factors : sequence of doe.Factor or str
+        factors : sequence of screwdoe.doe.Factor or str
             Factors coded by their low/high range, or column names already in coded units.
         blocks : str, optional
             Column holding the block label of each run; blocks enter the model as sum-to-zero

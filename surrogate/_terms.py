@@ -81,7 +81,7 @@ def sort_terms(terms: Sequence[Exponents]) -> list[Exponents]:
 
 def _doe_term_names(factor_names: Sequence[str], model: str) -> list[str]:
     """Term names of a standard model from the doe package (the one term-list builder)."""
-    from doe import model_terms
+    from screwdoe.doe import model_terms
 
     names = [str(n) for n in model_terms(list(factor_names), model)]
     return [n for n in names if n not in ("Constant", "Intercept", "1")]

@@ -516,13 +516,13 @@ def _advice(checks, model_verdicts, outside_hull) -> tuple[str, ...]:
         advice.append(
             f"the optimum lies {outside_hull:.3g} coded units outside the convex hull of the "
             "design points: augment the design around it (add runs there, e.g. a small "
-            "factorial with centre points, or doe.Design.augment) and refit"
+            "factorial with centre points, or screwdoe.doe.Design.augment) and refit"
         )
     elif outside:
         advice.append(
             f"the simulation falls outside the prediction interval for {', '.join(outside)}: "
             "the surface is wrong near the optimum; augment the design around the optimum "
-            "(doe.Design.augment) and refit"
+            "(screwdoe.doe.Design.augment) and refit"
         )
     if wide or poor:
         names = ", ".join(dict.fromkeys(wide + poor))

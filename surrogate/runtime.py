@@ -70,7 +70,7 @@ class RuntimeModel:
         if self.model_type not in ("response_surface", "power_law", "gaussian_process"):
             raise ValueError(
                 "model_type must be 'response_surface', 'power_law' or 'gaussian_process' "
-                f"(radial_basis needs surrogate.RadialBasis.load), got {self.model_type!r}"
+                f"(radial_basis needs screwdoe.surrogate.RadialBasis.load), got {self.model_type!r}"
             )
         self.strict = bool(strict)
         self.response = document["response"]["name"]

@@ -6,7 +6,7 @@ tests/ on sys.path).
 
 import numpy as np
 
-from doe import Factor
+from screwdoe.doe import Factor
 
 # Seed 004 (004_04df4bd40302c91b.txt), Table 2, typed from the paper: run order, coded A-E,
 # N [rpm], clearance [mm], D_screw [mm], D_shaft [mm], pitch [mm].

@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 import trimesh
 
-from solver import Interaction, Material, Simulation
+from screwdoe.solver import Interaction, Material, Simulation
 
 RADIUS = 1e-3
 SPHERE_X = np.array([0.03, 0.034, 0.038, 0.042])

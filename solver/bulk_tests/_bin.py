@@ -4,7 +4,7 @@ discharge bin's set-up.
 :func:`tube_pour` sizes the pour: the settled bed's height for ``count`` spheres at solid
 fraction ``BED_FRACTION``, the region inside the tube above it that holds one batch at
 ``BATCH_FRACTION`` (random sequential addition jams near 0.38), and the tube's height that
-holds the region. :func:`pour_into_tube` pours it (:func:`solver.bulk_tests.pour`).
+holds the region. :func:`pour_into_tube` pours it (:func:`screwdoe.solver.bulk_tests.pour`).
 """
 
 from __future__ import annotations
@@ -12,7 +12,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from solver import Cylinder
+from screwdoe.solver import Cylinder
 
 from . import _pour
 
@@ -35,7 +35,7 @@ class TubePour:
 
     Attributes
     ----------
-    region : solver.Cylinder
+    region : screwdoe.solver.Cylinder
         Where each batch is placed, m.
     per_batch : int
         Spheres per batch.

@@ -7,7 +7,7 @@ the floor (clear of the ordered layer on it) and ``3`` diameters below the top o
 one-diameter column (clear of the loose surface), each weighted by the solid density of the
 sphere covering it. The pour is the library limestone's calibration pour (3 mm spheres: 30
 batches of 40 from 0.14-0.2 m every 0.07 s, a 0.8 s settle), scaled with the particle size
-(:mod:`solver.bulk_tests._pour`).
+(:mod:`screwdoe.solver.bulk_tests._pour`).
 """
 
 from __future__ import annotations
@@ -17,7 +17,7 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from solver import Box, _bed_packing
+from screwdoe.solver import Box, _bed_packing
 
 from . import _pour
 
@@ -72,7 +72,7 @@ def poured_bulk_density(material, *, scale: float = 1.0, youngs_modulus: float |
 
     Parameters
     ----------
-    material : solver.materials.BulkMaterial
+    material : screwdoe.solver.materials.BulkMaterial
     scale : float
         Coarse-graining factor on the material's DEM radii (1: its own particles).
     youngs_modulus : float, optional
@@ -141,7 +141,7 @@ def slab_packing(positions, radii, masses, side: float, *, seed: int = 0,
 
     Returns
     -------
-    solver._bed_packing.BedPacking
+    screwdoe.solver._bed_packing.BedPacking
     """
     pos = np.array(positions, dtype=float).reshape(-1, 3)
     rad = np.asarray(radii, dtype=float).reshape(-1)

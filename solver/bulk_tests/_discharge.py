@@ -11,7 +11,7 @@ left (or ``MAX_TIME`` s have passed, when the spheres arch); the mass flow is th
 straight line through the records between ``START_FRACTION`` and ``END_FRACTION`` of the fill (clear
 of the start-up and of the last, shallow bed), its standard error from the slopes of ``BATCHES``
 consecutive parts of that window. Lengths are in particle diameters, times and speeds written for
-REFERENCE_RADIUS spheres and Froude-scaled (:mod:`solver.bulk_tests._pour`).
+REFERENCE_RADIUS spheres and Froude-scaled (:mod:`screwdoe.solver.bulk_tests._pour`).
 
 Beverloo, Leniger & van de Velde (Chem. Eng. Sci. 15 (1961) 260-269) for a flat-bottomed bin with a
 circular orifice of diameter D0 and particles of diameter d:
@@ -37,8 +37,8 @@ from dataclasses import asdict, dataclass
 import numpy as np
 import pandas as pd
 
-import _validation as validate
-from solver import Box
+import screwdoe._validation as validate
+from screwdoe.solver import Box
 
 from . import _bin, _box, _pour
 
@@ -139,8 +139,8 @@ def orifice_discharge(material, *, scale: float = 1.0, youngs_modulus: float | N
 
     Parameters
     ----------
-    material : solver.materials.BulkMaterial or str
-        A material or a name :func:`solver.materials.get` knows.
+    material : screwdoe.solver.materials.BulkMaterial or str
+        A material or a name :func:`screwdoe.solver.materials.get` knows.
     scale : float
         Coarse-graining factor on the material's DEM radii (1: its own particles).
     youngs_modulus : float, optional

@@ -17,7 +17,7 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from solver import Box
+from screwdoe.solver import Box
 
 from . import _pour
 
@@ -135,7 +135,7 @@ def poured_heap(material, *, scale: float = 1.0, youngs_modulus: float | None = 
 
     Parameters
     ----------
-    material : solver.materials.BulkMaterial
+    material : screwdoe.solver.materials.BulkMaterial
     scale : float
         Coarse-graining factor on the material's DEM radii (1: its own particles).
     youngs_modulus : float, optional

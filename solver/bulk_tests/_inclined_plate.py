@@ -10,7 +10,7 @@ kernels read at every advance). The bed, made once:
 * ``layers = 1``: a monolayer, spheres dropped at random (random sequential addition) onto the
   plate covering ``MONOLAYER_COVERAGE`` of it, apart from each other;
 * ``layers >= 2``: a bed about ``layers`` diameters deep (solid fraction about 0.6), poured in
-  batches from above (:func:`solver.bulk_tests.pour`) and settled.
+  batches from above (:func:`screwdoe.solver.bulk_tests.pour`) and settled.
 
 Each trial inclination starts from that bed at rest: a new Simulation with its spheres (their
 contact history starts afresh), settled for ``RESETTLE`` s under vertical gravity, gravity then
@@ -57,8 +57,8 @@ from dataclasses import asdict, dataclass
 import numpy as np
 import pandas as pd
 
-import _validation as validate
-from solver import Box
+import screwdoe._validation as validate
+from screwdoe.solver import Box
 
 from . import _pour
 
@@ -208,8 +208,8 @@ def inclined_plate(material, *, scale: float = 1.0, youngs_modulus: float | None
 
     Parameters
     ----------
-    material : solver.materials.BulkMaterial or str
-        A material or a name :func:`solver.materials.get` knows.
+    material : screwdoe.solver.materials.BulkMaterial or str
+        A material or a name :func:`screwdoe.solver.materials.get` knows.
     scale : float
         Coarse-graining factor on the material's DEM radii (1: its own particles).
     youngs_modulus : float, optional

@@ -3,7 +3,7 @@
 An open vertical tube of the material's wall (a ``_bin.SEGMENTS``-sided mesh circumscribed about a
 circle ``cylinder_diameters`` largest particle diameters across) stands on a floor of the wall
 (the plane z = 0). ``count`` spheres are poured into it in ``batches`` from a region inside the
-tube above the bed (:mod:`solver.bulk_tests._bin`) and settle; the tube then rises at
+tube above the bed (:mod:`screwdoe.solver.bulk_tests._bin`) and settle; the tube then rises at
 ``lift_speed`` (default ``LIFT_SPEED``) until its rim is ``CLEARANCE_DIAMETERS`` above the
 highest sphere, and the cone it leaves settles for ``SETTLE`` s. Both of the cone's profiles
 through its axis, along x and along y, are fitted as the poured heap's flanks are
@@ -25,8 +25,8 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-import _validation as validate
-from solver import Box
+import screwdoe._validation as validate
+from screwdoe.solver import Box
 
 from . import _bin, _box, _pour
 from ._heap import flank_fit
@@ -91,8 +91,8 @@ def lifting_cylinder(material, *, scale: float = 1.0, youngs_modulus: float | No
 
     Parameters
     ----------
-    material : solver.materials.BulkMaterial or str
-        A material or a name :func:`solver.materials.get` knows.
+    material : screwdoe.solver.materials.BulkMaterial or str
+        A material or a name :func:`screwdoe.solver.materials.get` knows.
     scale : float
         Coarse-graining factor on the material's DEM radii (1: its own particles).
     youngs_modulus : float, optional

@@ -1,6 +1,6 @@
 """Setting up a bulk test: the engine objects of a material and a pour from a region above.
 
-Every bulk test runs a :class:`solver.materials.BulkMaterial` at its own particles or
+Every bulk test runs a :class:`screwdoe.solver.materials.BulkMaterial` at its own particles or
 coarse-grained by ``scale`` with the particle Young's modulus ``youngs_modulus``, the same two
 numbers a fidelity preset resolves for a conveyor (``solver._fidelity.resolve(...).scale`` and
 ``.youngs_modulus``), and built the same way (:meth:`BulkMaterial.to_engine`). Lengths of a test
@@ -17,8 +17,8 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from solver import Simulation
-from solver.materials import BulkMaterial
+from screwdoe.solver import Simulation
+from screwdoe.solver.materials import BulkMaterial
 
 #: m/s2, along -z in every bulk test.
 STANDARD_GRAVITY = 9.81
@@ -38,8 +38,8 @@ class ScaledMaterial:
 
     Attributes
     ----------
-    engine : solver.materials.EngineMaterials
-        Materials, interactions and models for :class:`solver.Simulation`.
+    engine : screwdoe.solver.materials.EngineMaterials
+        Materials, interactions and models for :class:`screwdoe.solver.Simulation`.
     radius : float
         Largest particle radius after scaling, m (the test's unit of length).
     scale : float
@@ -70,10 +70,10 @@ def material_of(material) -> BulkMaterial:
     Raises
     ------
     ValueError
-        Neither a BulkMaterial nor a name :func:`solver.materials.get` knows.
+        Neither a BulkMaterial nor a name :func:`screwdoe.solver.materials.get` knows.
     """
     if isinstance(material, str):
-        from solver import materials
+        from screwdoe.solver import materials
 
         return materials.get(material)
     if not isinstance(material, BulkMaterial):
@@ -108,7 +108,7 @@ def simulation(tm: ScaledMaterial, *, periodic=None, skin_fraction: float = 0.5,
     """A Simulation of the test material under standard gravity along -z.
 
     The wide default skin suits pours (grains falling at up to 2 m/s rebuild a 10 % skin's
-    list every few steps); ``options`` go to :class:`solver.Simulation`.
+    list every few steps); ``options`` go to :class:`screwdoe.solver.Simulation`.
     """
     eng = tm.engine
     return Simulation(
@@ -127,8 +127,8 @@ def pour(sim, region, radius, material, *, batches, count, interval, settle, fir
 
     Parameters
     ----------
-    sim : solver.Simulation
-    region : solver.Box, solver.Cylinder or solver.Annulus
+    sim : screwdoe.solver.Simulation
+    region : screwdoe.solver.Box, screwdoe.solver.Cylinder or screwdoe.solver.Annulus
     radius : float or (float, float)
         A radius or a (min, max) range, m.
     material : str or dict

@@ -34,7 +34,7 @@ at 5 kPa and 5.3e-4 at 15 kPa for 6 mm limestone spheres (at the bound, not far 
 
 Missing in the engine (so emulated here): walls translating at a prescribed speed, and a
 servo-controlled wall. Both are mesh walls rotating about an axis 1 km away
-(:mod:`solver.bulk_tests._box`), the lid's speed set from a ``run`` callback.
+(:mod:`screwdoe.solver.bulk_tests._box`), the lid's speed set from a ``run`` callback.
 """
 
 from __future__ import annotations
@@ -46,7 +46,7 @@ from dataclasses import asdict, dataclass
 import numpy as np
 import pandas as pd
 
-from solver import Box
+from screwdoe.solver import Box
 
 from . import _box, _pour
 from ._yield_locus import YieldLocus, fit_yield_locus
@@ -191,7 +191,7 @@ def direct_shear(material, normal_stresses=(3e3, 6e3, 9e3), *, scale: float = 1.
 
     Parameters
     ----------
-    material : solver.materials.BulkMaterial
+    material : screwdoe.solver.materials.BulkMaterial
     normal_stresses : sequence of float
         Normal stresses on the shear plane, Pa (>= 2 distinct values, each > 0).
     scale : float

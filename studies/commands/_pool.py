@@ -11,7 +11,7 @@ def make_pool(workers: int | None, scheduler: str | None):
     ValueError
         For ``workers < 1`` or a scheduler address that is not ``tcp://`` or ``tls://``.
     """
-    from studies._runner import DaskPool, LocalPool
+    from screwdoe.studies._runner import DaskPool, LocalPool
 
     if workers is not None and workers < 1:
         raise ValueError(f"--workers must be >= 1, got {workers}")

@@ -28,10 +28,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args) -> int:
     """Exit status 0 when calibrated and confirmed, 1 when points failed or the targets are not
     met (unreachable, inconsistent, or missed by the confirmation)."""
-    from studies._calibration_spec import load_calibration_spec
-    from studies._calibration_study import run_calibration
-    from studies._paths import output_directory
-    from studies.commands._pool import make_pool
+    from screwdoe.studies._calibration_spec import load_calibration_spec
+    from screwdoe.studies._calibration_study import run_calibration
+    from screwdoe.studies._paths import output_directory
+    from screwdoe.studies.commands._pool import make_pool
 
     spec = load_calibration_spec(args.spec)
     if args.fidelity:

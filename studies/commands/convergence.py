@@ -28,9 +28,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args) -> int:
-    from studies._convergence_study import load_convergence_spec, run_convergence
-    from studies._paths import output_directory
-    from studies.commands._pool import make_pool
+    from screwdoe.studies._convergence_study import load_convergence_spec, run_convergence
+    from screwdoe.studies._paths import output_directory
+    from screwdoe.studies.commands._pool import make_pool
 
     spec = load_convergence_spec(args.spec)
     out = output_directory(

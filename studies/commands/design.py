@@ -10,8 +10,8 @@ from __future__ import annotations
 import argparse
 import re
 
-from studies._paths import output_file
-from studies._units import parse_number
+from screwdoe.studies._paths import output_file
+from screwdoe.studies._units import parse_number
 
 NAME = "design"
 HELP = (
@@ -132,8 +132,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def parse_factor(text: str):
-    """`NAME=LOW:HIGH[:UNIT]` -> doe.Factor (values as typed; UNIT is a label)."""
-    from doe import Factor
+    """`NAME=LOW:HIGH[:UNIT]` -> screwdoe.doe.Factor (values as typed; UNIT is a label)."""
+    from screwdoe.doe import Factor
 
     match = _FACTOR.match(text)
     if not match:
@@ -158,7 +158,7 @@ def _int(text: str, field: str) -> int:
 
 
 def _build(args, factors):
-    import doe
+    from screwdoe import doe
 
     seed = args.seed
     randomize = getattr(args, "randomize", False)

@@ -35,9 +35,9 @@ def run(args) -> int:
     """Write the export and print its path."""
     from pathlib import Path
 
-    from studies._paths import output_file
-    from surrogate import ResponseSurface
-    from surrogate._model_file import read_document, write_document
+    from screwdoe.studies._paths import output_file
+    from screwdoe.surrogate import ResponseSurface
+    from screwdoe.surrogate._model_file import read_document, write_document
 
     src = Path(args.model)
     out = Path(args.out) if args.out else src.with_name(src.stem + _SUFFIX[args.format])
@@ -48,8 +48,8 @@ def run(args) -> int:
     if args.format == "json":
         runtime_doc = {k: v for k, v in doc.items() if k != "data"}
         if doc.get("model_type") == "response_surface":
-            from surrogate._codegen import hull_facets
-            from surrogate._extrapolation import HULL_ATOL
+            from screwdoe.surrogate._codegen import hull_facets
+            from screwdoe.surrogate._extrapolation import HULL_ATOL
 
             facets = hull_facets(ResponseSurface.load(src))
             if facets is not None:  # the runtime has no data to build it from
@@ -59,7 +59,7 @@ def run(args) -> int:
                     "units": "coded",
                 }
         write_document(runtime_doc, out)
-        from surrogate import runtime
+        from screwdoe.surrogate import runtime
 
         runtime.load(out)  # the written file is loadable by the numpy-only runtime
     else:

@@ -20,10 +20,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args) -> int:
-    from studies._normalise import add_normalised
-    from studies._paths import output_file
-    from studies._spec import parse_spec
-    from studies._store import RunStore
+    from screwdoe.studies._normalise import add_normalised
+    from screwdoe.studies._paths import output_file
+    from screwdoe.studies._spec import parse_spec
+    from screwdoe.studies._store import RunStore
 
     csv = output_file(args.csv, option="--csv")
     with RunStore(args.directory, readonly=True) as store:

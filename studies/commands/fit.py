@@ -6,8 +6,8 @@ import argparse
 import logging
 import re
 
-from studies._paths import output_directory
-from studies._units import parse_number
+from screwdoe.studies._paths import output_directory
+from screwdoe.studies._units import parse_number
 
 NAME = "fit"
 HELP = (
@@ -61,7 +61,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def parse_factor(text: str):
     """`NAME=LOW:HIGH` -> FactorCoding, bare `NAME` -> the column name (already coded)."""
-    from surrogate import FactorCoding
+    from screwdoe.surrogate import FactorCoding
 
     match = _FACTOR.match(text)
     if not match:
@@ -143,7 +143,7 @@ def run(args) -> int:
 
     import pandas as pd
 
-    from surrogate import ResponseSurface, write_standard_plots
+    from screwdoe.surrogate import ResponseSurface, write_standard_plots
 
     out = output_directory(args.out, option="--out")
     alpha = parse_number(args.alpha, field="--alpha")

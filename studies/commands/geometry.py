@@ -5,8 +5,8 @@ from __future__ import annotations
 import argparse
 import logging
 
-from studies._paths import output_directory
-from studies._units import parse_length, parse_number
+from screwdoe.studies._paths import output_directory
+from screwdoe.studies._units import parse_length, parse_number
 
 NAME = "geometry"
 HELP = "build the parametric screw conveyor, write STL meshes and a JSON summary, print it"
@@ -76,9 +76,9 @@ _HOPPER_OPTIONS = ("length", "width", "ledge")
 
 
 def _hopper_from(args, conveyor):
-    """The `geometry.Hopper` the options ask for (None without --hopper-head), checked on
+    """The `screwdoe.geometry.Hopper` the options ask for (None without --hopper-head), checked on
     `conveyor` so that nothing is written for a hopper that does not fit."""
-    from geometry import Hopper
+    from screwdoe.geometry import Hopper
 
     given = {k: getattr(args, f"hopper_{k}") for k in _HOPPER_OPTIONS}
     if args.hopper_head is None:
@@ -98,7 +98,7 @@ def _hopper_from(args, conveyor):
 
 
 def hopper_lines(hopper) -> list[str]:
-    """Summary lines of a `geometry.ResolvedHopper`."""
+    """Summary lines of a `screwdoe.geometry.ResolvedHopper`."""
     mm = 1e3
     return [
         "feed hopper",
@@ -112,7 +112,7 @@ def hopper_lines(hopper) -> list[str]:
 
 
 def _conveyor_from(args):
-    from geometry import ScrewConveyor
+    from screwdoe.geometry import ScrewConveyor
 
     options = {}
     if args.trough_side_height is not None:
@@ -137,7 +137,7 @@ def _conveyor_from(args):
 
 
 def format_summary(summary, files) -> str:
-    """Readable text of a `geometry.GeometrySummary` and the files written."""
+    """Readable text of a `screwdoe.geometry.GeometrySummary` and the files written."""
     p = summary.parameters
     mm = 1e3
     lines = [

@@ -21,8 +21,8 @@ import argparse
 import math
 import re
 
-from studies._paths import output_file
-from studies._units import parse_number
+from screwdoe.studies._paths import output_file
+from screwdoe.studies._units import parse_number
 
 NAME = "optimize"
 HELP = (
@@ -88,7 +88,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def parse_goal(text: str):
     """``RESPONSE=SPEC`` -> (response, Goal); ValueError naming the goal otherwise."""
-    from surrogate import InRange, Maximize, Minimize, Target
+    from screwdoe.surrogate import InRange, Maximize, Minimize, Target
 
     name, sep, spec = str(text).partition("=")
     name = name.strip()
@@ -129,7 +129,7 @@ _TERM = re.compile(
 
 def parse_constraint(text: str):
     """``"a*x + b*y <= c"`` -> LinearConstraint; ValueError naming the constraint otherwise."""
-    from surrogate import LinearConstraint
+    from screwdoe.surrogate import LinearConstraint
 
     match = re.match(r"^(.*?)(<=|>=)(.*)$", str(text))
     if not match:
@@ -255,7 +255,7 @@ def run(args) -> int:
 
     import pandas as pd
 
-    from surrogate import InfeasibleGoalsWarning, ResponseSurface, optimize
+    from screwdoe.surrogate import InfeasibleGoalsWarning, ResponseSurface, optimize
 
     models = {}
     for path in args.model:

@@ -13,7 +13,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args) -> int:
-    from studies._campaign import rebuild_report
+    from screwdoe.studies._campaign import rebuild_report
 
     outcome = rebuild_report(args.directory)
     print(f"report: {outcome.report}")

@@ -51,12 +51,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args) -> int:
-    from studies._analysis import study_confirmation_verdict
-    from studies._campaign import run_study
-    from studies._paths import output_directory
-    from studies._spec import load_spec
-    from studies._store import STORE_FILENAME
-    from studies.commands._pool import make_pool
+    from screwdoe.studies._analysis import study_confirmation_verdict
+    from screwdoe.studies._campaign import run_study
+    from screwdoe.studies._paths import output_directory
+    from screwdoe.studies._spec import load_spec
+    from screwdoe.studies._store import STORE_FILENAME
+    from screwdoe.studies.commands._pool import make_pool
 
     spec = load_spec(args.spec)
     if args.fidelity:

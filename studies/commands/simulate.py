@@ -7,7 +7,7 @@ import json
 import logging
 import sys
 
-from studies._units import parse_length, parse_number
+from screwdoe.studies._units import parse_length, parse_number
 
 NAME = "simulate"
 HELP = "simulate one screw conveyor operating point (DEM) and print mass flow, power and wear"
@@ -88,7 +88,7 @@ def _integer(text: str, field: str) -> int:
 
 
 def _inputs(args):
-    from geometry import ScrewConveyor
+    from screwdoe.geometry import ScrewConveyor
 
     pitch = parse_length(args.pitch, field="pitch", require_unit=True)
     pitches = _integer(args.pitches, "pitches")
@@ -130,7 +130,7 @@ def _inputs(args):
             raise ValueError(
                 f"hopper_head applies only to --inlet hopper, got inlet {args.inlet or 'default'!r}"
             )
-        from geometry import Hopper
+        from screwdoe.geometry import Hopper
 
         head = parse_length(args.hopper_head, field="hopper_head", require_unit=True)
         options["hopper"] = Hopper(head=head, ledge=None)
@@ -138,7 +138,7 @@ def _inputs(args):
 
 
 def _material(args):
-    from solver import materials
+    from screwdoe.solver import materials
 
     if args.batch_time_min is not None:
         if args.material != "concrete":
@@ -172,7 +172,7 @@ def _inlet_rows(details) -> list[str]:
 
 
 def format_result(result) -> str:
-    """Readable table of a `solver.ConveyorResult`."""
+    """Readable table of a `screwdoe.solver.ConveyorResult`."""
     p = result.parameters
     d = result.details
     radii = ", ".join(f"{1e3 * r:.3g}" for r in p["radii"].values())
@@ -245,8 +245,8 @@ def run(args: argparse.Namespace) -> int:
     """
     import warnings
 
-    from studies._checks import check_simulation
-    from studies._paths import output_directory
+    from screwdoe.studies._checks import check_simulation
+    from screwdoe.studies._paths import output_directory
 
     conveyor, options = _inputs(args)
     material = _material(args)
@@ -261,7 +261,7 @@ def run(args: argparse.Namespace) -> int:
         seed=options["seed"],
         pitches=options["pitches"],
     )
-    from solver import simulate_conveyor
+    from screwdoe.solver import simulate_conveyor
 
     progress = sys.stderr.isatty() if args.progress is None else args.progress
     with warnings.catch_warnings(record=True) as caught:

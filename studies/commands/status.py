@@ -13,7 +13,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args) -> int:
-    from studies._store import RunStore
+    from screwdoe.studies._store import RunStore
 
     with RunStore(args.directory, readonly=True) as store:
         study = store.study()
@@ -51,7 +51,7 @@ def run(args) -> int:
 
 def _counts(frame, role: str):
     """Counts by status of the points of one role (the report counts the same way)."""
-    from studies._store import STATUSES, StoreProgress
+    from screwdoe.studies._store import STATUSES, StoreProgress
 
     rows = frame[frame["role"] == role] if len(frame) else frame
     counts = rows["status"].value_counts() if len(rows) else {}

@@ -2,7 +2,7 @@
 
 import pytest
 
-from doe._aliases import (
+from screwdoe.doe._aliases import (
     LETTERS,
     alias_table,
     defining_relation,

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 from pyDOE3 import bbdesign
 
-from doe import box_behnken
+from screwdoe.doe import box_behnken
 
 
 def _multiset(rows):

@@ -7,8 +7,8 @@ import pytest
 from pyDOE3 import ccdesign
 from seed_data import SEED004_CCD, SEED004_NAMES, SEED004_TABLE2, seed004_factors
 
-from doe import Factor, central_composite, model_terms
-from doe._central_composite import axial_distance
+from screwdoe.doe import Factor, central_composite, model_terms
+from screwdoe.doe._central_composite import axial_distance
 
 TABLE = SEED004_TABLE2
 NAMES = SEED004_NAMES
@@ -79,7 +79,7 @@ def _spv(design, x):
     terms = model_terms(names, "quadratic")
     xm = design.model_matrix("quadratic").to_numpy()
     inv = np.linalg.inv(xm.T @ xm)
-    from doe._model_terms import term_columns
+    from screwdoe.doe._model_terms import term_columns
 
     f = np.column_stack([np.ones(len(x)), term_columns(x, names, terms)])
     return design.n_runs * np.einsum("ij,jk,ik->i", f, inv, f)

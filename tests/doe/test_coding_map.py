@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from doe import CodingMap
+from screwdoe.doe import CodingMap
 
 
 def test_designxplorer_map_of_seed_004():

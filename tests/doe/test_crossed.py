@@ -5,7 +5,7 @@ import itertools
 import numpy as np
 import pytest
 
-from doe import (
+from screwdoe.doe import (
     Design,
     Factor,
     central_composite,

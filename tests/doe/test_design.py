@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 from seed_data import SEED004_CCD, seed004_factors
 
-from doe import (
+from screwdoe.doe import (
     Design,
     box_behnken,
     central_composite,

@@ -5,7 +5,7 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from doe import Factor
+from screwdoe.doe import Factor
 
 
 def test_code_decode_round_trip_and_contract_values():

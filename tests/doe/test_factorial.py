@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 from pyDOE3 import ff2n, fullfact
 
-from doe import Factor, full_factorial
+from screwdoe.doe import Factor, full_factorial
 
 
 def _multiset(rows):

@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 from pyDOE3 import fracfact
 
-from doe import Factor, _fractional, fractional_factorial
-from doe._aliases import defining_relation, parse_generators, wordlength_pattern
+from screwdoe.doe import Factor, _fractional, fractional_factorial
+from screwdoe.doe._aliases import defining_relation, parse_generators, wordlength_pattern
 
 
 def _multiset(rows):

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 from scipy.spatial.distance import pdist
 
-from doe import Factor, latin_hypercube
+from screwdoe.doe import Factor, latin_hypercube
 
 
 def _strata(design):

@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 from sklearn.preprocessing import PolynomialFeatures
 
-from doe import model_terms
-from doe._model_terms import parse_term, resolve_terms, term_columns
+from screwdoe.doe import model_terms
+from screwdoe.doe._model_terms import parse_term, resolve_terms, term_columns
 
 
 def _sklearn_terms(names, degree, interaction_only=False):

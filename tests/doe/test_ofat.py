@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from doe import Factor, one_factor_at_a_time
+from screwdoe.doe import Factor, one_factor_at_a_time
 
 
 def factors():

@@ -5,7 +5,7 @@ import itertools
 import numpy as np
 import pytest
 
-from doe import plackett_burman
+from screwdoe.doe import plackett_burman
 
 # Plackett & Burman (1946) generating rows (first row; the others are its cyclic shifts).
 PB_ROWS = {

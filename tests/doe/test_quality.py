@@ -5,8 +5,8 @@ import pandas as pd
 import pytest
 from statsmodels.stats.outliers_influence import variance_inflation_factor
 
-from doe import box_behnken, central_composite, full_factorial
-from doe._quality import condition_number, d_efficiency, model_matrix, vif
+from screwdoe.doe import box_behnken, central_composite, full_factorial
+from screwdoe.doe._quality import condition_number, d_efficiency, model_matrix, vif
 
 
 @pytest.mark.parametrize(

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 from pyDOE3 import ff2n
 
-from doe._two_level import check_count, yates
+from screwdoe.doe._two_level import check_count, yates
 
 
 @pytest.mark.parametrize("m", [1, 2, 4])

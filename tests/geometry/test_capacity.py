@@ -4,7 +4,7 @@ import math
 
 import pytest
 
-from geometry import INCLINATION_FACTOR_TABLE, inclination_factor, theoretical_mass_flow
+from screwdoe.geometry import INCLINATION_FACTOR_TABLE, inclination_factor, theoretical_mass_flow
 
 # seed 004 optimum: D 80 mm, d 27 mm, pitch 87 mm, 167 rpm; bulk density 1780 kg/m3
 HAND_AREA = math.pi / 4.0 * (0.080**2 - 0.027**2)  # 4.4540e-3 m2

@@ -2,8 +2,8 @@
 
 import math
 
-from geometry import _config
-from geometry._mesh import sagitta
+from screwdoe.geometry import _config
+from screwdoe.geometry._mesh import sagitta
 
 
 def test_default_tolerance_is_the_issue_requirement():

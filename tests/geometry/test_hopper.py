@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 import trimesh
 
-from geometry import Hopper, ScrewConveyor, hopper_walls, housing_with_opening
+from screwdoe.geometry import Hopper, ScrewConveyor, hopper_walls, housing_with_opening
 
 SEED004 = dict(
     screw_diameter=0.0775, shaft_diameter=0.0275, pitch=0.0825, clearance=0.006, length=1.0

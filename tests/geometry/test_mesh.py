@@ -5,8 +5,8 @@ import math
 import numpy as np
 import pytest
 
-from geometry import _config
-from geometry._mesh import (
+from screwdoe.geometry import _config
+from screwdoe.geometry._mesh import (
     choose_resolution,
     disc_profile,
     flight_profile,

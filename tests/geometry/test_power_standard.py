@@ -7,7 +7,7 @@ import math
 
 import pytest
 
-from geometry import (
+from screwdoe.geometry import (
     NO_LOAD_POWER_COEFFICIENT,
     POWER_PLAUSIBILITY_BAND,
     PROGRESS_RESISTANCE_CLASSES,

@@ -12,7 +12,7 @@ from hypothesis import strategies as st
 from scipy import integrate
 from trimesh.grouping import group_rows
 
-from geometry import ScrewConveyor
+from screwdoe.geometry import ScrewConveyor
 
 SEED = dict(screw_diameter=0.080, shaft_diameter=0.027, pitch=0.087, clearance=0.0086)
 

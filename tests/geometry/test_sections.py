@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 from scipy import integrate
 
-from geometry import HOUSINGS, free_space, helicoid_area
-from geometry._sections import housing_area
+from screwdoe.geometry import HOUSINGS, free_space, helicoid_area
+from screwdoe.geometry._sections import housing_area
 
 REF = dict(
     screw_diameter=0.080,

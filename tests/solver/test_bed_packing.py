@@ -8,9 +8,9 @@ import math
 import numpy as np
 import pytest
 
-from geometry import ScrewConveyor
-from solver import _bed_packing
-from solver._conveyor_fill import inside_free_space
+from screwdoe.geometry import ScrewConveyor
+from screwdoe.solver import _bed_packing
+from screwdoe.solver._conveyor_fill import inside_free_space
 
 SEED_002 = ScrewConveyor(
     screw_diameter=0.16, shaft_diameter=0.07, pitch=0.075, clearance=0.005, length=0.15

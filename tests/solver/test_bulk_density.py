@@ -1,5 +1,5 @@
 """The poured bed's packing measure against beds of known solid fraction
-(solver.bulk_tests._bulk_density); the pour against seed 002 Table 1 is the slow test in
+(screwdoe.solver.bulk_tests._bulk_density); the pour against seed 002 Table 1 is the slow test in
 test_limestone_calibration.py."""
 
 from __future__ import annotations
@@ -9,8 +9,8 @@ import math
 import numpy as np
 import pytest
 
-from solver import materials
-from solver.bulk_tests import poured_bulk_density, slab_packing
+from screwdoe.solver import materials
+from screwdoe.solver.bulk_tests import poured_bulk_density, slab_packing
 
 R = 0.003
 SIDE = 0.048

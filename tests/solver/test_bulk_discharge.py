@@ -23,10 +23,10 @@ import numpy as np
 import pytest
 from bulk_runs import on_one_thread
 
-from solver import materials
-from solver.bulk_tests import DischargeResult, orifice_discharge
-from solver.bulk_tests._box import annulus, quads
-from solver.bulk_tests._discharge import BEVERLOO_K, beverloo
+from screwdoe.solver import materials
+from screwdoe.solver.bulk_tests import DischargeResult, orifice_discharge
+from screwdoe.solver.bulk_tests._box import annulus, quads
+from screwdoe.solver.bulk_tests._discharge import BEVERLOO_K, beverloo
 
 QUICK_YOUNGS_MODULUS = 6.5e7
 SCALE = 2.0

@@ -1,4 +1,4 @@
-"""The poured heap's flank fit against heaps of known slope (solver.bulk_tests._heap).
+"""The poured heap's flank fit against heaps of known slope (screwdoe.solver.bulk_tests._heap).
 
 The heap itself against seed 002 Table 1 is the slow test in test_limestone_calibration.py;
 the coarse-grained heap against the material's own particles is the slow test here.
@@ -12,8 +12,8 @@ import numba
 import numpy as np
 import pytest
 
-from solver import materials
-from solver.bulk_tests import flank_fit, poured_heap
+from screwdoe.solver import materials
+from screwdoe.solver.bulk_tests import flank_fit, poured_heap
 
 
 def triangle_heap(angle_deg, height, radius, *, left_deg=None, seed=0):
@@ -62,7 +62,7 @@ def test_flank_fit_refuses_a_bed_without_flanks():
     ({"batches": 0}, "batches must be an integer >= 1, got 0"),
     ({"count": 2.5}, "count must be an integer >= 1, got 2.5"),
     ({"scale": -1.0}, "scale"),
-    ({"material": "limestone-powder"}, "material must be a solver.materials.BulkMaterial"),
+    ({"material": "limestone-powder"}, "material must be a screwdoe.solver.materials.BulkMaterial"),
 ])  # fmt: skip
 def test_bad_heap_arguments_are_refused(change, message):
     kwargs = {"material": materials.get("limestone-powder"), **change}

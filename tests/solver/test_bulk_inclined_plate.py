@@ -27,9 +27,9 @@ import math
 import pytest
 from bulk_runs import on_one_thread
 
-from solver import materials
-from solver.bulk_tests import InclinedPlateResult, inclined_plate
-from solver.bulk_tests._pour import material_of
+from screwdoe.solver import materials
+from screwdoe.solver.bulk_tests import InclinedPlateResult, inclined_plate
+from screwdoe.solver.bulk_tests._pour import material_of
 
 QUICK_YOUNGS_MODULUS = 6.5e7
 SCALE = 2.0

@@ -16,9 +16,9 @@ import numpy as np
 import pytest
 from bulk_runs import on_one_thread
 
-from solver import materials
-from solver.bulk_tests import LiftingCylinderResult, lifting_cylinder
-from solver.bulk_tests._box import quads, tube
+from screwdoe.solver import materials
+from screwdoe.solver.bulk_tests import LiftingCylinderResult, lifting_cylinder
+from screwdoe.solver.bulk_tests._box import quads, tube
 
 QUICK_YOUNGS_MODULUS = 6.5e7
 SCALE = 2.0

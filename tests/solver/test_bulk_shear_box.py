@@ -21,9 +21,9 @@ import numba
 import numpy as np
 import pytest
 
-from solver import materials
-from solver.bulk_tests import ShearBoxResult, direct_shear
-from solver.bulk_tests._box import LEVER, Drive, quads, rectangle, translating_mesh
+from screwdoe.solver import materials
+from screwdoe.solver.bulk_tests import ShearBoxResult, direct_shear
+from screwdoe.solver.bulk_tests._box import LEVER, Drive, quads, rectangle, translating_mesh
 
 QUICK_YOUNGS_MODULUS = 6.5e7
 STRESSES = (5e3, 10e3, 15e3)
@@ -58,8 +58,8 @@ def shear(**replace) -> ShearBoxResult:
 @pytest.mark.parametrize("direction", ["x", "z"])
 def test_a_wall_turning_about_a_distant_axis_translates(direction):
     """Every vertex of a 60 mm plate moves at the drive's speed along the axis asked, within
-    extent / LEVER (module docstring of solver.bulk_tests._box)."""
-    from solver import Interaction, Material, Simulation
+    extent / LEVER (module docstring of screwdoe.solver.bulk_tests._box)."""
+    from screwdoe.solver import Interaction, Material, Simulation
 
     sim = Simulation([Material("m", density=2500.0, youngs_modulus=1e7, poisson_ratio=0.3)],
                      {("m", "m"): Interaction(0.5, 0.5)})  # fmt: skip

@@ -1,5 +1,5 @@
 """The Mohr-Coulomb fit against exact lines and statsmodels' OLS
-(solver.bulk_tests._yield_locus)."""
+(screwdoe.solver.bulk_tests._yield_locus)."""
 
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 import statsmodels.api as sm
 
-from solver.bulk_tests import fit_yield_locus
+from screwdoe.solver.bulk_tests import fit_yield_locus
 
 
 def test_points_on_a_line_give_its_angle_and_cohesion():

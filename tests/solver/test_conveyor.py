@@ -11,9 +11,9 @@ import warnings
 import numpy as np
 import pytest
 
-from geometry import ScrewConveyor
-from solver import _fidelity, materials
-from solver.conveyor import ConveyorResult, simulate_conveyor
+from screwdoe.geometry import ScrewConveyor
+from screwdoe.solver import _fidelity, materials
+from screwdoe.solver.conveyor import ConveyorResult, simulate_conveyor
 
 SEED_002 = ScrewConveyor(
     screw_diameter=0.16, shaft_diameter=0.07, pitch=0.075, clearance=0.005, length=0.15
@@ -51,7 +51,7 @@ def test_a_truncated_full_run_is_the_short_screw_with_length_responses_scaled():
     flow and shear intensity as they are)."""
     import dataclasses
 
-    from solver import _fidelity
+    from screwdoe.solver import _fidelity
 
     three = dataclasses.replace(_fidelity.get("smoke"), name="smoke-3", max_pitches=3)
     kwargs = dict(material=materials.get("alumina-abrasive"), speed_rpm=200.0, mode="full",
@@ -181,8 +181,8 @@ def test_placement_angle_follows_the_engine_rotating_mesh():
     """Particles placed for the screw angle omega t after the engine turned the screw for t
     touch neither flight nor housing (the engine refuses overlaps above 5 % of the radius and
     counts every contact), while the same particles at the opposite angle would overlap."""
-    from solver import Simulation
-    from solver import _conveyor_fill as fill
+    from screwdoe.solver import Simulation
+    from screwdoe.solver import _conveyor_fill as fill
 
     eng = materials.get("limestone-powder").to_engine(scale=2.0, youngs_modulus=1e7)
     name = eng.phase_names[0]
@@ -379,7 +379,7 @@ def test_starve_fed_screw_passes_the_feed_rate():
 
 # --------------------------------------------------------------------------- standard power
 
-DIN_G = 9.80665  # gravity of geometry.din15262_power
+DIN_G = 9.80665  # gravity of screwdoe.geometry.din15262_power
 
 
 def test_the_standard_power_is_din_15262_at_the_runs_own_mass_flow(full):
@@ -455,7 +455,7 @@ def test_a_truncated_full_run_compares_with_the_standard_over_the_whole_length()
 
 
 def test_the_plausibility_band_is_closed_and_no_flow_gives_no_estimate():
-    from solver._conveyor_measure import compare_power_with_standard
+    from screwdoe.solver._conveyor_measure import compare_power_with_standard
 
     kwargs = dict(length=1.0, screw_diameter=0.0775, inclination=0.0, progress_resistance=4.0)
     material = 4.0 * 1.0 * DIN_G  # P_H at 1 kg/s over 1 m

@@ -9,8 +9,8 @@ import math
 import numpy as np
 import pytest
 
-from geometry import ScrewConveyor
-from solver import Simulation, _fidelity, materials
+from screwdoe.geometry import ScrewConveyor
+from screwdoe.solver import Simulation, _fidelity, materials
 
 SEED_004 = ScrewConveyor(
     screw_diameter=0.0775, shaft_diameter=0.0275, pitch=0.0825, clearance=0.006, length=1.0

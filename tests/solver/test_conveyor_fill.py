@@ -11,8 +11,8 @@ import pytest
 import trimesh
 from scipy.spatial import cKDTree
 
-from geometry import ScrewConveyor
-from solver import _conveyor_fill as fill
+from screwdoe.geometry import ScrewConveyor
+from screwdoe.solver import _conveyor_fill as fill
 
 SEED_002 = ScrewConveyor(
     screw_diameter=0.16, shaft_diameter=0.07, pitch=0.075, clearance=0.005, length=0.3

@@ -9,9 +9,9 @@ import warnings
 import numpy as np
 import pytest
 
-from geometry import Hopper, ScrewConveyor
-from solver import _conveyor_fill, _conveyor_inlet
-from solver.conveyor import simulate_conveyor
+from screwdoe.geometry import Hopper, ScrewConveyor
+from screwdoe.solver import _conveyor_fill, _conveyor_inlet
+from screwdoe.solver.conveyor import simulate_conveyor
 
 SEED004_CENTRE = dict(
     screw_diameter=0.0775, shaft_diameter=0.0275, pitch=0.0825, clearance=0.006, length=1.0

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from solver._conveyor_measure import SectionCounter, bed_kinematics, reduce_window
+from screwdoe.solver._conveyor_measure import SectionCounter, bed_kinematics, reduce_window
 
 
 def test_periodic_section_count_is_the_exact_net_number_of_crossings():

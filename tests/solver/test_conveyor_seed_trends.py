@@ -24,9 +24,9 @@ import warnings
 import numpy as np
 import pytest
 
-from geometry import POWER_PLAUSIBILITY_BAND, ScrewConveyor
-from solver import _fidelity
-from solver.conveyor import simulate_conveyor
+from screwdoe.geometry import POWER_PLAUSIBILITY_BAND, ScrewConveyor
+from screwdoe.solver import _fidelity
+from screwdoe.solver.conveyor import simulate_conveyor
 
 pytestmark = pytest.mark.slow
 

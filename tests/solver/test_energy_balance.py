@@ -15,9 +15,9 @@ import pytest
 from scipy.spatial import cKDTree
 from turning_plate import turning_plate
 
-from solver import Interaction, Material, Simulation
-from solver._triangles import MeshTopology, sphere_contacts
-from solver._walls import KEY_STRIDE
+from screwdoe.solver import Interaction, Material, Simulation
+from screwdoe.solver._triangles import MeshTopology, sphere_contacts
+from screwdoe.solver._walls import KEY_STRIDE
 
 SOFT = Material("soft", density=2500.0, youngs_modulus=1e7, poisson_ratio=0.3)
 STEEL = Material("steel", density=7800.0, youngs_modulus=2e11, poisson_ratio=0.3)

@@ -7,8 +7,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from solver import Box, Interaction, Material, Simulation
-from solver._flux import FluxSurface
+from screwdoe.solver import Box, Interaction, Material, Simulation
+from screwdoe.solver._flux import FluxSurface
 
 SOFT = Material("soft", density=2500.0, youngs_modulus=1e7, poisson_ratio=0.3)
 R = 1e-3

@@ -8,8 +8,8 @@ import math
 import numpy as np
 import pytest
 
-from solver import Box, Cylinder, Interaction, Material, Simulation
-from solver._insertion import Batch, place_batch
+from screwdoe.solver import Box, Cylinder, Interaction, Material, Simulation
+from screwdoe.solver._insertion import Batch, place_batch
 
 GRAIN = Material("grain", density=2500.0, youngs_modulus=1e7, poisson_ratio=0.3)
 STEEL = Material("steel", density=7800.0, youngs_modulus=2e11, poisson_ratio=0.3)

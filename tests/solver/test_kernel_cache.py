@@ -5,7 +5,7 @@ from pathlib import Path
 
 import numba.core.config
 
-from solver import _kernel_cache, _neighbors
+from screwdoe.solver import _kernel_cache, _neighbors
 
 
 def test_screwdoe_setting_wins_over_numba_setting(monkeypatch, tmp_path):

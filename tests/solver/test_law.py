@@ -9,8 +9,8 @@ import pytest
 from scipy.integrate import solve_ivp
 from scipy.optimize import brentq
 
-from solver import _law
-from solver._properties import PAIR_DTYPE, damping_beta
+from screwdoe.solver import _law
+from screwdoe.solver._properties import PAIR_DTYPE, damping_beta
 
 
 def _record(**kw):

@@ -11,8 +11,8 @@ into a laterally periodic box, both at the stiffness the quick preset gives the 
 import numba
 import pytest
 
-from solver import materials
-from solver.bulk_tests import poured_bulk_density, poured_heap
+from screwdoe.solver import materials
+from screwdoe.solver.bulk_tests import poured_bulk_density, poured_heap
 
 # the pour's first impacts (about 2 m/s) overlap a few per cent at this soft modulus
 pytestmark = pytest.mark.filterwarnings("ignore:largest overlap:RuntimeWarning")

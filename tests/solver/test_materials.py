@@ -9,8 +9,8 @@ import pickle
 import numpy as np
 import pytest
 
-from solver import _scaling as sc
-from solver import materials
+from screwdoe.solver import _scaling as sc
+from screwdoe.solver import materials
 
 # ----------------------------------------------------------------------------- seed tables
 
@@ -434,7 +434,7 @@ def test_count_fractions_from_mass_round_trip():
 
 @pytest.mark.parametrize("name", materials.names())
 def test_to_engine_builds_engine_objects_for_every_pair(name):
-    from solver import Interaction, Material
+    from screwdoe.solver import Interaction, Material
 
     m = materials.get(name)
     s = 2.0
@@ -464,7 +464,7 @@ def test_to_engine_builds_engine_objects_for_every_pair(name):
             c.friction,
             c.rolling_friction,
         )
-        # coarse graining: gamma * s, f_adh / s, d_adh * s (solver._scaling)
+        # coarse graining: gamma * s, f_adh / s, d_adh * s (screwdoe.solver._scaling)
         assert inter.surface_energy == pytest.approx(s * c.surface_energy)
         assert inter.adhesion_fraction == pytest.approx(c.adhesion_fraction / s)
         assert inter.adhesion_distance == pytest.approx(s * c.adhesion_distance)
@@ -493,7 +493,7 @@ def _engine_head_on_impact(material, scale, v_rel):
 
     Returns the peak overlap / radius, the contact duration and the normal restitution seen.
     """
-    from solver import Simulation
+    from screwdoe.solver import Simulation
 
     eng = material.to_engine(scale)
     (name,) = eng.phase_names

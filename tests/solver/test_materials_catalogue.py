@@ -13,7 +13,7 @@ from pathlib import Path
 
 import pytest
 
-from solver import materials
+from screwdoe.solver import materials
 
 CAPTURED = json.loads((Path(__file__).parent / "materials_before_toml.json").read_text())[
     "materials"

@@ -6,8 +6,8 @@ import pytest
 import trimesh
 from scipy.spatial.transform import Rotation
 
-from solver import _mesh_bins as B
-from solver import _triangles as T
+from screwdoe.solver import _mesh_bins as B
+from screwdoe.solver import _triangles as T
 
 SEED = 4242
 
@@ -349,7 +349,7 @@ def test_periodic_screw_surface_of_the_geometry_package_matches_its_tiled_copies
     """The project's own one-pitch screw (helicoid faces, rim, shaft; seam loops at x = 0 and
     x = pitch): contacts near the seam through periodic images equal those with three copies
     placed end to end, so a particle crossing the seam feels no extra (seam) contact."""
-    import geometry
+    from screwdoe import geometry
 
     conveyor = geometry.ScrewConveyor(
         screw_diameter=0.1, shaft_diameter=0.03, pitch=0.1, clearance=0.005,

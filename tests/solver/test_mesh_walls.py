@@ -14,8 +14,8 @@ import trimesh
 from scipy.spatial import Delaunay
 from turning_plate import SPHERE_X, turning_plate
 
-from solver import Interaction, Material, Simulation
-from solver._triangles import MeshTopology, sphere_contacts
+from screwdoe.solver import Interaction, Material, Simulation
+from screwdoe.solver._triangles import MeshTopology, sphere_contacts
 
 SOFT = Material("soft", density=2500.0, youngs_modulus=1e7, poisson_ratio=0.3)
 STEEL = Material("steel", density=7800.0, youngs_modulus=2e11, poisson_ratio=0.3)
@@ -330,7 +330,7 @@ def test_particle_sliding_along_a_periodic_flight_crosses_the_seam_without_force
     nothing; and the normal force stays near m g cos(alpha), cos alpha = r / sqrt(r^2 + c^2)
     (c = pitch / 2 pi, no normal curvature along a helix on a helicoid), away from the
     facet kinks."""
-    from geometry import ScrewConveyor
+    from screwdoe.geometry import ScrewConveyor
 
     screw = ScrewConveyor(
         screw_diameter=0.1, shaft_diameter=0.04, pitch=0.05, clearance=0.005,
@@ -474,7 +474,7 @@ def test_rotating_drum_torque_and_bed_angle_match_liggghts():
     import json
     from pathlib import Path
 
-    from solver import Box
+    from screwdoe.solver import Box
 
     ref_dir = Path(__file__).resolve().parents[3] / "shared" / "references" / "liggghts-drum"
     if not ref_dir.exists():

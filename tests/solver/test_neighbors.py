@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from solver import _neighbors
-from solver._law import HIST_WIDTH
+from screwdoe.solver import _neighbors
+from screwdoe.solver._law import HIST_WIDTH
 
 
 def _brute_pairs(pos, rad, cut_extra, period):

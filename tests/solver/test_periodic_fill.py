@@ -12,10 +12,10 @@ import warnings
 import numpy as np
 import pytest
 
-from geometry import ScrewConveyor
-from solver import _fidelity, _periodic_fill, materials
-from solver import conveyor as conveyor_module
-from solver.conveyor import simulate_conveyor
+from screwdoe.geometry import ScrewConveyor
+from screwdoe.solver import _fidelity, _periodic_fill, materials
+from screwdoe.solver import conveyor as conveyor_module
+from screwdoe.solver.conveyor import simulate_conveyor
 
 SEED_002 = ScrewConveyor(
     screw_diameter=0.16, shaft_diameter=0.07, pitch=0.075, clearance=0.005, length=0.15
@@ -249,7 +249,7 @@ def test_coarse_parcels_pour_at_the_density_of_the_seed_particles():
     particles, so the material's bulk density stands for the parcels' too. About 100 s."""
     import numba
 
-    from solver.bulk_tests import poured_bulk_density
+    from screwdoe.solver.bulk_tests import poured_bulk_density
 
     fid = _fidelity.resolve(_fidelity.get("quick"), SEED_002, LIMESTONE, 40.0)
     old = numba.get_num_threads()

@@ -6,8 +6,8 @@ import math
 
 import pytest
 
-from solver import Interaction, Material
-from solver._properties import (
+from screwdoe.solver import Interaction, Material
+from screwdoe.solver._properties import (
     check_interaction_for_models,
     damping_beta,
     effective_moduli,
@@ -68,7 +68,7 @@ def test_models_refuse_parameters_they_would_ignore():
 
 @pytest.mark.parametrize("nu", [-0.1, 0.5])
 def test_poisson_ratio_has_one_rule_in_the_engine_the_material_model_and_the_scaling_laws(nu):
-    from solver import _scaling, materials
+    from screwdoe.solver import _scaling, materials
 
     rule = r"poisson_ratio must be in \[0, 0\.5\), got "
     with pytest.raises(ValueError, match=rule):

@@ -7,8 +7,8 @@ import math
 import numpy as np
 import pytest
 
-from solver import Annulus, Box, Cylinder
-from solver.regions import contains, fill
+from screwdoe.solver import Annulus, Box, Cylinder
+from screwdoe.solver.regions import contains, fill
 
 
 def _min_gap(pos, rad, period=None):

@@ -9,8 +9,8 @@ import pytest
 from scipy.integrate import solve_ivp
 from scipy.optimize import brentq
 
-from solver import _scaling as sc
-from solver import config
+from screwdoe.solver import _scaling as sc
+from screwdoe.solver import config
 
 # ----------------------------------------------------------------------------- references
 

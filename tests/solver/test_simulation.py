@@ -11,8 +11,8 @@ import pytest
 from scipy.integrate import quad
 from scipy.optimize import brentq
 
-from solver import Box, Interaction, Material, Simulation, SimulationError
-from solver.bulk_tests import flank_fit, pour
+from screwdoe.solver import Box, Interaction, Material, Simulation, SimulationError
+from screwdoe.solver.bulk_tests import flank_fit, pour
 
 REF4 = Path("/work/shared/references/chung-ooi-test4")
 RIGID = Material("rigid", density=1000.0, youngs_modulus=1e30, poisson_ratio=0.3)

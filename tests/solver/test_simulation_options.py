@@ -8,8 +8,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from solver import Interaction, Material, Simulation
-from solver._simulation import SimulationError
+from screwdoe.solver import Interaction, Material, Simulation
+from screwdoe.solver._simulation import SimulationError
 
 
 def _gas(skin_fraction):
@@ -179,7 +179,7 @@ def test_the_mesh_kernels_first_load_is_compile_time(tmp_path):
     script = tmp_path / "first_mesh.py"
     script.write_text(
         "import numpy as np\n"
-        "from solver import Interaction, Material, Simulation\n"
+        "from screwdoe.solver import Interaction, Material, Simulation\n"
         "m = Material('m', density=2500.0, youngs_modulus=1e7, poisson_ratio=0.3)\n"
         "def sim():\n"
         "    s = Simulation([m], {('m', 'm'): Interaction(0.5, 0.3)}, dt=1e-5)\n"

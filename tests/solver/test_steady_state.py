@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 from scipy import stats
 
-from solver._steady_state import batch_means, mser_truncation, steady_mean
+from screwdoe.solver._steady_state import batch_means, mser_truncation, steady_mean
 
 
 def test_batch_means_of_a_pulse_per_period_equal_its_mean():
@@ -72,7 +72,7 @@ def test_bad_period_is_refused(period):
 def test_short_stationary_noise_is_steady_at_about_the_trend_tests_level():
     # eight noisy revolutions with no drift: the trend test rejects about DRIFT_ALPHA of them
     # (MSER alone flagged nearly half of such series because its minimum sat at n/2)
-    from solver._steady_state import trend_drifting
+    from screwdoe.solver._steady_state import trend_drifting
 
     rng = np.random.default_rng(5)
     trials = 2000
@@ -82,7 +82,7 @@ def test_short_stationary_noise_is_steady_at_about_the_trend_tests_level():
 
 
 def test_a_trend_of_several_standard_errors_is_drifting():
-    from solver._steady_state import trend_drifting
+    from screwdoe.solver._steady_state import trend_drifting
 
     rng = np.random.default_rng(6)
     series = 1.0 + 0.03 * np.arange(8) + rng.normal(0, 0.01, 8)

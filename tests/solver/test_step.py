@@ -8,8 +8,8 @@ import numba
 import numpy as np
 import pytest
 
-from solver import Interaction, Material, Simulation
-from solver._step import spill_layout
+from screwdoe.solver import Interaction, Material, Simulation
+from screwdoe.solver._step import spill_layout
 
 E, NU, RHO = 1e7, 0.3, 2500.0
 MU, MU_R, REST = 0.4, 0.1, 0.5

@@ -11,7 +11,7 @@ import pytest
 import trimesh
 from scipy.spatial import Delaunay
 
-from solver import _triangles as T
+from screwdoe.solver import _triangles as T
 
 RNG_SEED = 20261212
 

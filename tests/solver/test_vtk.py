@@ -9,7 +9,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from solver import vtk
+from screwdoe.solver import vtk
 
 
 @pytest.fixture

@@ -8,9 +8,9 @@ import pandas as pd
 import pytest
 from numba import njit, prange
 
-from solver import _triangles as T
-from solver import _wall_fields as W
-from solver import materials
+from screwdoe.solver import _triangles as T
+from screwdoe.solver import _wall_fields as W
+from screwdoe.solver import materials
 
 EYE = np.eye(3)  # a static wall: body and world frames agree
 UP = np.array([0.0, 0.0, 1.0])

@@ -9,10 +9,10 @@ import warnings
 import numpy as np
 import pytest
 
-from geometry import ScrewConveyor
-from geometry._sections import helicoid_area
-from solver import _wall_regions as R
-from solver import materials, simulate_conveyor
+from screwdoe.geometry import ScrewConveyor
+from screwdoe.geometry._sections import helicoid_area
+from screwdoe.solver import _wall_regions as R
+from screwdoe.solver import materials, simulate_conveyor
 
 SEED_004 = ScrewConveyor(
     screw_diameter=0.0775, shaft_diameter=0.0275, pitch=0.0825, clearance=0.006, length=0.33

@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 
-from solver import Interaction, Material, Simulation
+from screwdoe.solver import Interaction, Material, Simulation
 
 E, NU, RHO, MU, REST = 1e7, 0.3, 2500.0, 0.4, 0.6
 

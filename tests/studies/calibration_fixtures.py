@@ -2,7 +2,7 @@
 
 `analytic_bulk_tests` reads the point's parameters from its material overrides (friction,
 rolling friction) and returns smooth, non-polynomial laws of them with a small seeded scatter,
-in the shape `studies._calibration_tests.bulk_test_point` returns.
+in the shape `screwdoe.studies._calibration_tests.bulk_test_point` returns.
 """
 
 from __future__ import annotations
@@ -12,7 +12,7 @@ import math
 
 import numpy as np
 
-from studies._runner import PointOutcome
+from screwdoe.studies._runner import PointOutcome
 
 #: Scatter of each quantity (one standard deviation), in its unit.
 NOISE = {"angle_of_repose_deg": 0.05, "bulk_density": 0.5, "friction_angle_deg": 0.05}

@@ -13,7 +13,7 @@ from concurrent.futures import as_completed as _as_completed
 
 import numpy as np
 
-from studies._runner import PointOutcome
+from screwdoe.studies._runner import PointOutcome
 
 LOW, HIGH = "smoke", "quick"
 NOISE = 2e-3  # standard deviation of the scatter, response units

@@ -4,8 +4,8 @@ import math
 import os
 import time
 
-from studies._runner import PointOutcome, PointTask
-from studies._store import PlannedPoint, RunStore
+from screwdoe.studies._runner import PointOutcome, PointTask
+from screwdoe.studies._store import PlannedPoint, RunStore
 
 
 def quadratic_point(inputs):
@@ -46,7 +46,7 @@ def analytic_conveyor(inputs):
     power ~ speed x torque, shear intensity falling with clearance; seed-dependent scatter."""
     import numpy as np
 
-    from geometry import ScrewConveyor
+    from screwdoe.geometry import ScrewConveyor
 
     conveyor = ScrewConveyor(**inputs["geometry"])
     speed = inputs["operating"]["speed_rpm"]
@@ -74,7 +74,7 @@ PARCEL_LAW = {"power": (50.0, 4.0e4, 1.5), "mass_flow": (1.2, -30.0, 1.0)}
 def parcel_law_point(inputs):
     """A stand-in whose responses follow `PARCEL_LAW` over the resolved parcel diameter of the
     point's fidelity (no noise; batch-means errors 1e-9 of the value)."""
-    from studies._resolution import point_resolution
+    from screwdoe.studies._resolution import point_resolution
 
     d, _ = point_resolution(inputs, inputs["fidelity"])
     responses = {}

@@ -56,7 +56,7 @@ def seed004_predict(response: str, natural: pd.DataFrame) -> np.ndarray:
 
 def seed004_main_effects(response: str, factors) -> pd.Series:
     """Main effect of each factor (coded -1 to +1 by `factors`' coding, others at the centre)
-    in seed 004's equation; `factors` are `doe.Factor`-like objects with ``name`` and
+    in seed 004's equation; `factors` are `screwdoe.doe.Factor`-like objects with ``name`` and
     ``decode``."""
     centre = {f.name: float(f.decode(np.array([0.0]))[0]) for f in factors}
     effects = {}
@@ -72,10 +72,10 @@ def comparison(out_dir: str | Path) -> pd.DataFrame:
     """Seed 004's main effects beside the study's driving models: the corrected models of a
     multi-fidelity study (with their 95 % intervals and the low level's effects), else the
     fitted response surfaces (the estimate's sign only)."""
-    from studies._analysis import analyse
-    from studies._campaign import _high_frame
-    from studies._spec import parse_spec
-    from studies._store import RunStore
+    from screwdoe.studies._analysis import analyse
+    from screwdoe.studies._campaign import _high_frame
+    from screwdoe.studies._spec import parse_spec
+    from screwdoe.studies._store import RunStore
 
     with RunStore(out_dir, readonly=True) as store:
         spec = parse_spec(store.study()["spec_text"], source=str(out_dir))

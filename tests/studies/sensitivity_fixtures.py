@@ -1,6 +1,6 @@
 """A closed-form stand-in for seed 002's sensitivity runs (importable by worker processes)."""
 
-from studies._runner import PointOutcome
+from screwdoe.studies._runner import PointOutcome
 
 BASE = {"friction": 0.24, "wall_friction": 0.44, "restitution": 0.5, "rolling_friction": 0.05}
 

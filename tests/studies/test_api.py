@@ -1,4 +1,4 @@
-"""studies.run_study / studies.load_results: the pipeline as Python calls.
+"""screwdoe.studies.run_study / screwdoe.studies.load_results: the pipeline as Python calls.
 
 A three-point stand-in study (seed 002's screw, speed 120 / 180 / 240 rpm, the analytic
 conveyor of runner_fixtures instead of the DEM) runs through `run_study` on one local worker;
@@ -15,11 +15,11 @@ import sys
 import pytest
 from runner_fixtures import analytic_conveyor
 
-import studies
-from studies import load_results, run_study
-from studies._plan import plan_study
-from studies._spec import SpecError, load_spec
-from studies._store import STORE_FILENAME
+from screwdoe import studies
+from screwdoe.studies import load_results, run_study
+from screwdoe.studies._plan import plan_study
+from screwdoe.studies._spec import SpecError, load_spec
+from screwdoe.studies._store import STORE_FILENAME
 
 SPEC = """
 name = "api-check"

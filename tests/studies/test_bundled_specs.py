@@ -2,8 +2,8 @@ from pathlib import Path
 
 import pytest
 
-from studies._plan import plan_study
-from studies._spec import load_spec
+from screwdoe.studies._plan import plan_study
+from screwdoe.studies._spec import load_spec
 
 SPECS = sorted((Path(__file__).resolve().parents[2] / "studies" / "specs").glob("*.toml"))
 
@@ -70,8 +70,8 @@ def test_limestone_sensitivity_crosses_seed_002_ofat_with_every_speed_and_fill()
         "housing": "tube",
     }
     # the baseline material is seed 002's Table 1 set, not the library's calibrated friction
-    from solver import materials
-    from studies._evaluate import build_material
+    from screwdoe.solver import materials
+    from screwdoe.studies._evaluate import build_material
 
     table_1 = materials.get("limestone-powder").replace(
         friction=0.24, rolling_friction=0.05, wall_rolling_friction=0.05
@@ -84,8 +84,8 @@ def test_the_seed_004_ccd_replicates_its_centre_with_other_packing_seeds():
     import numpy as np
     import pandas as pd
 
-    import surrogate
-    from studies._plan import doe_factors
+    from screwdoe import surrogate
+    from screwdoe.studies._plan import doe_factors
 
     spec = load_spec(next(p for p in SPECS if p.stem == "horizontal-ccd"))
     plan = plan_study(spec)

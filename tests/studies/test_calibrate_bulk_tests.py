@@ -12,12 +12,12 @@ import numba
 import pytest
 from calibration_fixtures import CountingPool
 
-from studies._calibration_plan import plan_calibration
-from studies._calibration_spec import load_calibration_spec, parse_calibration_spec
-from studies._calibration_study import run_calibration
-from studies._calibration_tests import bulk_test_point
-from studies._runner import PointTask, run_points
-from studies._store import RunStore
+from screwdoe.studies._calibration_plan import plan_calibration
+from screwdoe.studies._calibration_spec import load_calibration_spec, parse_calibration_spec
+from screwdoe.studies._calibration_study import run_calibration
+from screwdoe.studies._calibration_tests import bulk_test_point
+from screwdoe.studies._runner import PointTask, run_points
+from screwdoe.studies._store import RunStore
 
 SPEC = (
     Path(__file__).parents[2] / "studies" / "specs" / "calibration" / "limestone-calibration.toml"
@@ -144,7 +144,7 @@ def test_each_quantity_is_read_from_its_test_with_its_standard_error():
     a value uniform over its bisection interval, the shear box's its locus's."""
     from types import SimpleNamespace as R
 
-    from studies._calibration_tests import QUANTITIES, _measured, tests_for
+    from screwdoe.studies._calibration_tests import QUANTITIES, _measured, tests_for
 
     heap = R(angle_of_repose_deg=36.0, left_deg=35.0, right_deg=37.0)
     assert _measured("angle_of_repose_deg", heap) == (36.0, 1.0)

@@ -7,7 +7,7 @@ from __future__ import annotations
 import pytest
 from calibration_fixtures import CountingPool, analytic_bulk_tests, laws, spec_text
 
-from studies.cli import main
+from screwdoe.studies.cli import main
 
 TRUE = laws(0.45, 0.3)
 GOOD = spec_text({q: TRUE[q] for q in ("angle_of_repose_deg", "bulk_density")})
@@ -17,9 +17,9 @@ GOOD = spec_text({q: TRUE[q] for q in ("angle_of_repose_deg", "bulk_density")})
 def stand_in(monkeypatch):
     """The command's pool runs in this process and its points are the analytic stand-in."""
     monkeypatch.setattr(
-        "studies.commands._pool.make_pool", lambda workers, scheduler: CountingPool()
+        "screwdoe.studies.commands._pool.make_pool", lambda workers, scheduler: CountingPool()
     )
-    monkeypatch.setattr("studies._calibration_study._default_evaluate",
+    monkeypatch.setattr("screwdoe.studies._calibration_study._default_evaluate",
                         lambda: analytic_bulk_tests)  # fmt: skip
 
 
@@ -47,15 +47,15 @@ def test_calibrate_prints_the_verdict_material_and_report(tmp_path, stand_in, ca
 def test_the_written_material_is_accepted_by_simulate_and_by_a_study(tmp_path, stand_in):
     import argparse
 
-    from solver import materials
-    from studies.commands import simulate
+    from screwdoe.solver import materials
+    from screwdoe.studies.commands import simulate
 
     out = tmp_path / "out"
     main(["calibrate", str(_write(tmp_path, GOOD)), "--out", str(out), "--no-progress"])
     path = str(out / "limestone-powder-calibrated.toml")
     args = argparse.Namespace(material=path, batch_time_min=None)
     assert simulate._material(args) == materials.get(path)
-    from studies._evaluate import build_material
+    from screwdoe.studies._evaluate import build_material
 
     tuned = build_material({"name": path, "overrides": {"wall_friction": 0.3}})
     assert tuned.contact("limestone-powder", "steel").friction == 0.3
@@ -99,8 +99,8 @@ def test_a_study_plans_on_the_written_material_keyed_by_its_content(tmp_path, st
     its content digest enters every key (an edited file is another material)."""
     import hashlib
 
-    from studies._plan import plan_study
-    from studies._spec import parse_spec
+    from screwdoe.studies._plan import plan_study
+    from screwdoe.studies._spec import parse_spec
 
     out = tmp_path / "out"
     main(["calibrate", str(_write(tmp_path, GOOD)), "--out", str(out), "--no-progress"])

@@ -9,14 +9,14 @@ import pandas as pd
 import pytest
 from calibration_fixtures import NOISE, analytic_bulk_tests, laws, spec_text
 
-from studies._calibration_fit import (
+from screwdoe.studies._calibration_fit import (
     InverseProblem,
     fit_quality,
     fit_quantities,
     solve_inverse,
 )
-from studies._calibration_plan import plan_calibration
-from studies._calibration_spec import parse_calibration_spec
+from screwdoe.studies._calibration_plan import plan_calibration
+from screwdoe.studies._calibration_spec import parse_calibration_spec
 
 KNOWN = {"friction": 0.45, "rolling_friction": 0.3}
 

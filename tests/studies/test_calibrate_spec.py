@@ -9,9 +9,9 @@ from pathlib import Path
 import pytest
 from calibration_fixtures import spec_text
 
-from studies._calibration_plan import plan_calibration
-from studies._calibration_spec import load_calibration_spec, parse_calibration_spec
-from studies._spec import SpecError
+from screwdoe.studies._calibration_plan import plan_calibration
+from screwdoe.studies._calibration_spec import load_calibration_spec, parse_calibration_spec
+from screwdoe.studies._spec import SpecError
 
 BASE = spec_text({"angle_of_repose_deg": 36.4, "bulk_density": 1170.0})
 BUNDLED = Path(__file__).parents[2] / "studies" / "specs" / "calibration"
@@ -92,8 +92,8 @@ def test_a_value_the_material_refuses_is_named_before_anything_runs(old, new, me
 def test_a_conveyor_sets_the_bulk_tests_scale_as_a_conveyor_run_resolves_it():
     """[conveyor] resolves the preset for that screw: seed 002's at 40 rpm gives quick's
     12.5 mm limestone parcels (scale 2.08) and E 6.5e7 Pa, as `screwdoe run` resolves them."""
-    from geometry import ScrewConveyor
-    from solver import _fidelity, materials
+    from screwdoe.geometry import ScrewConveyor
+    from screwdoe.solver import _fidelity, materials
 
     text = BASE.replace('fidelity = "smoke"', 'fidelity = "quick"').replace(
         "[scaling]\nscale = 1.0\nyoungs_modulus = 6.5e7",
@@ -148,7 +148,10 @@ def test_the_bundled_specs_hold_the_seed_values():
 
 def test_the_bundled_specs_are_package_data():
     pyproject = tomllib.loads((Path(__file__).parents[2] / "pyproject.toml").read_text())
-    assert "specs/calibration/*.toml" in pyproject["tool"]["setuptools"]["package-data"]["studies"]
+    assert (
+        "specs/calibration/*.toml"
+        in pyproject["tool"]["setuptools"]["package-data"]["screwdoe.studies"]
+    )
 
 
 def test_a_ccd_is_face_centred_inside_the_ranges():

@@ -13,11 +13,11 @@ import numpy as np
 import pytest
 from calibration_fixtures import CountingPool, analytic_bulk_tests, laws, spec_text
 
-from solver import materials
-from studies._calibration_material import code_commit
-from studies._calibration_spec import parse_calibration_spec
-from studies._calibration_study import run_calibration
-from studies._store import RunStore, SpecMismatchError
+from screwdoe.solver import materials
+from screwdoe.studies._calibration_material import code_commit
+from screwdoe.studies._calibration_spec import parse_calibration_spec
+from screwdoe.studies._calibration_study import run_calibration
+from screwdoe.studies._store import RunStore, SpecMismatchError
 
 KNOWN = {"friction": 0.45, "rolling_friction": 0.3}
 TRUE = laws(KNOWN["friction"], KNOWN["rolling_friction"])
@@ -148,7 +148,7 @@ def test_unreachable_target_ends_without_confirmation_or_material(tmp_path):
 
 def test_a_material_file_as_the_base_enters_the_keys_by_content(calibrated, tmp_path):
     """A calibration may start from a material file; editing the file changes every key."""
-    from studies._calibration_plan import plan_calibration
+    from screwdoe.studies._calibration_plan import plan_calibration
 
     _, outcome, _ = calibrated
     base = tmp_path / "base.toml"

@@ -2,10 +2,10 @@ import pytest
 from runner_fixtures import analytic_conveyor
 from seed_data import SPEED_CLEARANCE_FACTORS_TOML
 
-from studies._campaign import rebuild_report, run_study
-from studies._runner import LocalPool
-from studies._spec import parse_spec
-from studies._store import RunStore
+from screwdoe.studies._campaign import rebuild_report, run_study
+from screwdoe.studies._runner import LocalPool
+from screwdoe.studies._spec import parse_spec
+from screwdoe.studies._store import RunStore
 
 SPEC = (
     """
@@ -177,7 +177,7 @@ def test_report_screenshots_at_two_widths(finished, tmp_path):
 def test_status_report_and_export_results_commands(finished, tmp_path, capsys):
     import pandas as pd
 
-    from studies.cli import main
+    from screwdoe.studies.cli import main
 
     out, outcome = finished
     assert main(["status", str(out)]) == 0
@@ -196,7 +196,7 @@ def test_status_report_and_export_results_commands(finished, tmp_path, capsys):
 
 
 def test_commands_on_a_directory_without_a_study_exit_2(tmp_path, capsys):
-    from studies.cli import main
+    from screwdoe.studies.cli import main
 
     assert main(["status", str(tmp_path)]) == 2
     err = capsys.readouterr().err
@@ -206,7 +206,7 @@ def test_commands_on_a_directory_without_a_study_exit_2(tmp_path, capsys):
 def test_run_refuses_bad_options_before_running(tmp_path, capsys):
     from pathlib import Path
 
-    from studies.cli import main
+    from screwdoe.studies.cli import main
 
     spec = tmp_path / "s.toml"
     spec.write_text(SPEC)
@@ -278,8 +278,8 @@ def test_report_states_extrapolation_and_the_confirmation_verdict(finished):
 
 
 def test_a_missed_confirmation_is_red_says_by_how_much_and_what_to_do(finished, tmp_path):
-    import surrogate
-    from studies._report import write_report
+    from screwdoe import surrogate
+    from screwdoe.studies._report import write_report
 
     out, outcome = finished
     spec = parse_spec(SPEC)

@@ -8,18 +8,18 @@ import pytest
 from runner_fixtures import analytic_conveyor
 from seed_data import SPEED_CLEARANCE_FACTORS_TOML
 
-import studies._campaign as campaign
-import studies._warmup as warmup
-from studies._campaign import (
+import screwdoe.studies._campaign as campaign
+import screwdoe.studies._warmup as warmup
+from screwdoe.studies._campaign import (
     REPORT_KEY_FILENAME,
     analysis_cache_path,
     rebuild_report,
     report_key,
     run_study,
 )
-from studies._runner import LocalPool
-from studies._spec import parse_spec
-from studies._store import RunStore
+from screwdoe.studies._runner import LocalPool
+from screwdoe.studies._spec import parse_spec
+from screwdoe.studies._store import RunStore
 
 SPEC = (
     """
@@ -175,7 +175,7 @@ def test_the_report_command_always_redraws(finished):
 
 def test_a_store_of_other_solver_code_is_refused_in_one_line(finished, monkeypatch):
     out, _ = finished
-    import studies._plan as plan
+    import screwdoe.studies._plan as plan
 
     monkeypatch.setattr(plan, "solver_version", lambda: "0+other-code")
     with pytest.raises(ValueError) as caught:
@@ -224,7 +224,7 @@ def test_the_warm_up_point_is_the_same_point_at_smoke():
 
 def test_a_warm_cache_runs_no_simulation(monkeypatch):
     monkeypatch.setattr(warmup, "kernel_cache_state", lambda: warmup.KernelCacheState(41, 0))
-    import studies._evaluate as evaluate
+    import screwdoe.studies._evaluate as evaluate
 
     monkeypatch.setattr(evaluate, "simulate_point", _Refuse())
     done = warmup.warm_kernels({"fidelity": "quick"}, announce=False)
@@ -246,9 +246,9 @@ def test_the_cache_is_warm_only_with_fresh_entries_and_none_stale(fresh, stale, 
 
 
 _CACHE_SCRIPT = """
-from studies._warmup import kernel_cache_state
+from screwdoe.studies._warmup import kernel_cache_state
 before = kernel_cache_state()
-from solver._law import jkr_normal
+from screwdoe.solver._law import jkr_normal
 jkr_normal(1e8, 1e-3, 0.1, 1e-4)  # compiles one small kernel into the cache
 after = kernel_cache_state()
 print(before.fresh, before.stale, after.fresh, after.stale)

@@ -1,7 +1,7 @@
 import subprocess
 import sys
 
-from studies.cli import main
+from screwdoe.studies.cli import main
 
 
 def test_help_lists_subcommands(capsys):
@@ -18,7 +18,10 @@ def test_unknown_subcommand_is_one_line_and_status_2(capsys):
 
 def test_console_script_runs_as_a_module():
     proc = subprocess.run(
-        [sys.executable, "-m", "studies.cli", "--help"], capture_output=True, text=True, timeout=60
+        [sys.executable, "-m", "screwdoe.studies.cli", "--help"],
+        capture_output=True,
+        text=True,
+        timeout=60,
     )
     assert proc.returncode == 0
     assert "usage: screwdoe" in proc.stdout

@@ -6,8 +6,8 @@ import sys
 
 import pytest
 
-import solver
-from studies.cli import main
+from screwdoe import solver
+from screwdoe.studies.cli import main
 
 SPEC = """
 name = "bad-input"
@@ -69,7 +69,7 @@ def no_simulation(monkeypatch):
         raise AssertionError("a simulation ran for refused input")
 
     monkeypatch.setattr(solver, "simulate_conveyor", refuse)
-    monkeypatch.setattr("studies._evaluate.simulate_point", refuse)
+    monkeypatch.setattr("screwdoe.studies._evaluate.simulate_point", refuse)
 
 
 def _refused(capsys, argv) -> str:
@@ -236,7 +236,8 @@ def test_the_console_script_prints_one_line_for_an_out_that_is_a_file(tmp_path):
     target = tmp_path / "results.txt"
     target.write_text("")
     proc = subprocess.run(
-        [sys.executable, "-m", "studies.cli", "run", _spec(tmp_path), "--out", str(target)],
+        [sys.executable, "-m", "screwdoe.studies.cli", "run", _spec(tmp_path),
+         "--out", str(target)],
         capture_output=True, text=True, timeout=120,
     )  # fmt: skip
     assert proc.returncode == 2

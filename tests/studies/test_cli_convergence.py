@@ -4,7 +4,7 @@ from pathlib import Path
 
 import pytest
 
-from studies.cli import main
+from screwdoe.studies.cli import main
 
 BUNDLED = Path(__file__).resolve().parents[2] / "studies" / "specs" / "convergence"
 LEVELS = 'levels = ["smoke", "quick", "fine", "4mm"]'

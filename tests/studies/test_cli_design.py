@@ -4,9 +4,9 @@ import numpy as np
 import pytest
 from seed_data import SEED004_CCD, SEED004_NAMES, SEED004_RANGES, SEED004_TABLE2, seed004_factors
 
-import doe
-from doe import Design
-from studies.cli import main
+from screwdoe import doe
+from screwdoe.doe import Design
+from screwdoe.studies.cli import main
 
 TABLE = SEED004_TABLE2
 FACTOR_ARGS = [

@@ -8,7 +8,7 @@ import subprocess
 
 import pytest
 
-from studies.cli import main
+from screwdoe.studies.cli import main
 
 CSV = """u,v,y
 -1,-1,3.1
@@ -36,7 +36,7 @@ def model(tmp_path_factory):
 
 
 def _python_prediction(model, u, v):
-    from surrogate import ResponseSurface
+    from screwdoe.surrogate import ResponseSurface
 
     return ResponseSurface.load(model).predict({"u": u, "v": v}).mean[0]
 
@@ -71,7 +71,7 @@ def test_export_st_and_json_defaults(model, capsys):
     rt_path = model.with_name("y.runtime.json")
     doc = json.loads(rt_path.read_text())
     assert "data" not in doc and doc["model_type"] == "response_surface"
-    from surrogate import runtime
+    from screwdoe.surrogate import runtime
 
     assert runtime.load(rt_path).predict({"u": 0.2, "v": 0.1}) == pytest.approx(
         _python_prediction(model, 0.2, 0.1), rel=1e-13
@@ -113,13 +113,13 @@ def test_runtime_json_checks_the_region_the_design_supports(model, u, v, outside
     points, smaller than the fitted box [-1.4142, 1.4142]^2."""
     out = model.with_name("y.region.runtime.json")
     assert main(["export", str(model), "--format", "json", "--out", str(out)]) == 0
-    from surrogate import runtime
+    from screwdoe.surrogate import runtime
 
     assert runtime.load(out).outside_design({"u": u, "v": v}) is outside
 
 
 def test_outside_design_needs_an_exported_region(model):
-    from surrogate import runtime
+    from screwdoe.surrogate import runtime
 
     with pytest.raises(ValueError, match="outside_design needs a model file with a design_region"):
         runtime.load(model).outside_design({"u": 0.0, "v": 0.0})

@@ -6,7 +6,7 @@ import json
 
 import pytest
 
-from studies.cli import main
+from screwdoe.studies.cli import main
 
 # R rsm ChemReact (Myers, Montgomery & Anderson-Cook 2009, Table 7.6): CCD in two blocks.
 CHEM_CSV = """Time,Temp,Block,Yield
@@ -49,7 +49,7 @@ def test_fit_prints_tables_and_writes_model(tmp_path, csv, capsys):
     # rsm: stationary point Time = 86.86148, Temp = 176.67190 (a maximum)
     assert "Stationary point (maximum" in text and "Time = 86.8615" in text
     assert "R-sq = 99.81%" in text and "R-sq(adj) = 99.64%" in text
-    from surrogate import ResponseSurface
+    from screwdoe.surrogate import ResponseSurface
 
     rs = ResponseSurface.load(out / "Yield.json")
     assert rs.stationary_point().point["Temp"] == pytest.approx(176.67190, abs=5e-5)

@@ -9,8 +9,8 @@ import sys
 import pytest
 import trimesh
 
-from studies.cli import main
-from studies.commands import geometry as command
+from screwdoe.studies.cli import main
+from screwdoe.studies.commands import geometry as command
 
 SEED_ARGS = [
     "geometry",
@@ -155,7 +155,7 @@ def test_missing_required_option_is_one_line(capsys):
 
 
 def test_housing_choices_match_the_geometry_literal():
-    from geometry import HOUSINGS
+    from screwdoe.geometry import HOUSINGS
 
     assert command._HOUSINGS == HOUSINGS
 
@@ -164,7 +164,11 @@ def _console_script():
     found = shutil.which("screwdoe")
     if found:
         return [found]
-    return [sys.executable, "-m", "studies.cli"]  # pragma: no cover - not installed as script
+    return [
+        sys.executable,
+        "-m",
+        "screwdoe.studies.cli",
+    ]  # pragma: no cover - not installed as script
 
 
 def test_console_script_round_trip_and_bad_input(tmp_path):

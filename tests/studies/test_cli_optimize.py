@@ -8,10 +8,10 @@ import numpy as np
 import pandas as pd
 import pytest
 
-import doe
-from studies.cli import main
-from studies.commands.optimize import parse_constraint, parse_goal
-from surrogate import InRange, Maximize, Minimize, ResponseSurface, Target, optimize
+from screwdoe import doe
+from screwdoe.studies.cli import main
+from screwdoe.studies.commands.optimize import parse_constraint, parse_goal
+from screwdoe.surrogate import InRange, Maximize, Minimize, ResponseSurface, Target, optimize
 
 FACTORS = [
     doe.Factor("speed_rpm", 150, 250, unit="rpm"),

@@ -7,9 +7,9 @@ import warnings
 
 import pytest
 
-from geometry import ScrewConveyor
-from studies.cli import main
-from studies.commands import simulate as command
+from screwdoe.geometry import ScrewConveyor
+from screwdoe.studies.cli import main
+from screwdoe.studies.commands import simulate as command
 
 ARGS = [
     "simulate",
@@ -38,7 +38,7 @@ def _run(args, capsys):
 
 @pytest.fixture(scope="module")
 def library_result():
-    from solver import materials, simulate_conveyor
+    from screwdoe.solver import materials, simulate_conveyor
 
     conveyor = ScrewConveyor(screw_diameter=0.16, shaft_diameter=0.07, pitch=0.075,
                              clearance=0.005, length=0.15)  # fmt: skip
@@ -90,7 +90,7 @@ def test_bad_input_is_one_line_and_status_2(capsys, change, expected):
 
 
 def test_choices_match_the_solver():
-    from solver import _fidelity, conveyor
+    from screwdoe.solver import _fidelity, conveyor
 
     assert command._MODES == conveyor.MODES
     assert command._FIDELITIES == tuple(_fidelity.PRESETS)

@@ -12,14 +12,14 @@ from pathlib import Path
 import psutil
 from test_campaign import SPEC
 
-from studies._store import RunStore
+from screwdoe.studies._store import RunStore
 
 # `screwdoe run` with the slow stand-in for the simulation (runner_fixtures.sleeping_conveyor)
 _SCRIPT = """
 import functools, sys
-import studies._campaign as campaign
+import screwdoe.studies._campaign as campaign
 from runner_fixtures import sleeping_conveyor
-from studies.cli import main
+from screwdoe.studies.cli import main
 campaign.run_study = functools.partial(campaign.run_study, evaluate=sleeping_conveyor)
 sys.exit(main(sys.argv[1:]))
 """

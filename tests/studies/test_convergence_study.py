@@ -7,14 +7,14 @@ import json
 import pytest
 from runner_fixtures import PARCEL_LAW, parcel_law_point
 
-from studies._convergence_study import (
+from screwdoe.studies._convergence_study import (
     load_convergence_spec,
     parse_convergence_spec,
     plan_convergence,
     run_convergence,
 )
-from studies._runner import LocalPool
-from studies._spec import SpecError
+from screwdoe.studies._runner import LocalPool
+from screwdoe.studies._spec import SpecError
 
 SPEC = """
 name = "seed004-centre-test"

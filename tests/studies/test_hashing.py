@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from studies._hashing import canonical_json, content_key
+from screwdoe.studies._hashing import canonical_json, content_key
 
 
 def test_key_ignores_mapping_order_and_numpy_types():

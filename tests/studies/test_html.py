@@ -7,7 +7,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import pandas as pd  # noqa: E402
 
-from studies._html import HtmlDocument  # noqa: E402
+from screwdoe.studies._html import HtmlDocument  # noqa: E402
 
 
 class _Collector(html.parser.HTMLParser):

@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import pytest
 
-from studies._evaluate import inlet_options
-from studies._plan import point_inputs
-from studies._spec import SpecError, load_spec, parse_spec
+from screwdoe.studies._evaluate import inlet_options
+from screwdoe.studies._plan import point_inputs
+from screwdoe.studies._spec import SpecError, load_spec, parse_spec
 
 SPEC = """
 name = "inlet-test"

@@ -71,11 +71,11 @@ enabled = false
 
 _COMPILE_ONE_KERNEL = """
 import numpy as np
-from solver import _neighbors
+from screwdoe.solver import _neighbors
 a = np.arange(6.0).reshape(3, 2)
 _neighbors.permute_rows(a, np.array([2, 0, 1]), np.zeros(3, np.uint8))
 assert a.tolist() == [[4.0, 5.0], [0.0, 1.0], [2.0, 3.0]], a
-import solver
+from screwdoe import solver
 print(solver.__file__)
 """
 
@@ -159,9 +159,12 @@ def _readme_order(venv: Path, tmp_path: Path, *, run_after_first_install: bool) 
     assert list(first_cache.rglob("*.nbi")), "the kernel was not cached in SCREWDOE_CACHE_DIR"
 
     _pip_install(venv, "-e", str(REPO), env=env)
-    assert not (site / "solver").exists(), list((site / "solver").rglob("*"))
+    # pip may leave the emptied namespace folder behind; no package in it may remain
+    assert not list((site / "screwdoe").glob("*")), list((site / "screwdoe").rglob("*"))
     printed = _run(
-        [str(venv / "python"), "-c", "import solver; print(solver.__file__)"], cwd=work, env=env
+        [str(venv / "python"), "-c", "from screwdoe import solver; print(solver.__file__)"],
+        cwd=work,
+        env=env,
     )
     assert Path(printed.strip()).resolve() == (REPO / "solver" / "__init__.py").resolve()
     if run_after_first_install:

@@ -8,7 +8,7 @@ import sys
 
 
 def _in_shadowed_env(tmp_path, code: str):
-    leftover = tmp_path / "site" / "solver" / "__pycache__"
+    leftover = tmp_path / "site" / "screwdoe" / "solver" / "__pycache__"
     leftover.mkdir(parents=True)
     (leftover / "_step.kernel-1.py311.nbi").write_bytes(b"stale")
     env = {**os.environ, "PYTHONPATH": str(tmp_path / "site")}
@@ -18,7 +18,7 @@ def _in_shadowed_env(tmp_path, code: str):
 
 
 def test_no_problem_in_this_install():
-    from studies._installation import broken_packages
+    from screwdoe.studies._installation import broken_packages
 
     assert broken_packages() == []
 
@@ -26,17 +26,21 @@ def test_no_problem_in_this_install():
 def test_a_leftover_folder_is_named(tmp_path):
     done = _in_shadowed_env(
         tmp_path,
-        "from studies._installation import broken_packages; print(broken_packages())",
+        "from screwdoe.studies._installation import broken_packages; print(broken_packages())",
     )
     assert done.returncode == 0, done.stderr
-    assert "package 'solver'" in done.stdout and str(tmp_path / "site" / "solver") in done.stdout
-    assert "'geometry'" not in done.stdout and "'studies'" not in done.stdout
+    assert (
+        "package 'screwdoe.solver'" in done.stdout
+        and str(tmp_path / "site" / "screwdoe" / "solver") in done.stdout
+    )
+    assert "'screwdoe.geometry'" not in done.stdout and "'screwdoe.studies'" not in done.stdout
 
 
 def test_cli_refuses_with_one_line(tmp_path):
     done = _in_shadowed_env(
-        tmp_path, "import sys; from studies.cli import main; sys.exit(main(['status', '.']))"
+        tmp_path,
+        "import sys; from screwdoe.studies.cli import main; sys.exit(main(['status', '.']))",
     )
     assert done.returncode == 2, (done.stdout, done.stderr)
     lines = done.stderr.strip().splitlines()
-    assert len(lines) == 1 and "package 'solver'" in lines[0] and "__init__.py" in lines[0]
+    assert len(lines) == 1 and "package 'screwdoe.solver'" in lines[0] and "__init__.py" in lines[0]

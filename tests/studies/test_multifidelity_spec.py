@@ -6,11 +6,11 @@ from pathlib import Path
 import pytest
 from multifidelity_fixtures import BASE, GOALS
 
-import studies._campaign as campaign
-from studies._campaign import run_study
-from studies._plan import plan_study
-from studies._spec import SpecError, load_spec, parse_spec
-from studies.cli import main
+import screwdoe.studies._campaign as campaign
+from screwdoe.studies._campaign import run_study
+from screwdoe.studies._plan import plan_study
+from screwdoe.studies._spec import SpecError, load_spec, parse_spec
+from screwdoe.studies.cli import main
 
 SPECS = Path(__file__).resolve().parents[2] / "studies" / "specs"
 

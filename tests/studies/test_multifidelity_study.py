@@ -28,13 +28,13 @@ from multifidelity_fixtures import (
 )
 from test_smoke_study import _tables
 
-import studies._campaign as campaign
-import surrogate
-from studies._campaign import NOT_EXPORTED_FILENAME, rebuild_report, run_study
-from studies._multifidelity_study import SELECTION_META, level_costs
-from studies._plan import doe_factors
-from studies._spec import parse_spec
-from studies._store import RunStore
+import screwdoe.studies._campaign as campaign
+from screwdoe import surrogate
+from screwdoe.studies._campaign import NOT_EXPORTED_FILENAME, rebuild_report, run_study
+from screwdoe.studies._multifidelity_study import SELECTION_META, level_costs
+from screwdoe.studies._plan import doe_factors
+from screwdoe.studies._spec import parse_spec
+from screwdoe.studies._store import RunStore
 
 N_HIGH = 7
 MULTIFIDELITY = f"""
@@ -132,7 +132,7 @@ def test_the_corrected_models_recover_the_known_rho_and_delta(finished):
 
 def _true_optimum(level):
     spec = parse_spec(SPEC)
-    from studies._analysis import surrogate_goal
+    from screwdoe.studies._analysis import surrogate_goal
 
     def model(name):
         def f(frame):
@@ -271,7 +271,7 @@ def test_the_response_sections_show_the_corrected_model_without_an_f_table(finis
 
 
 def test_status_counts_the_high_points(finished, capsys):
-    from studies.cli import main
+    from screwdoe.studies.cli import main
 
     assert main(["status", str(finished["out"])]) == 0
     out = capsys.readouterr().out
@@ -342,7 +342,7 @@ def test_an_interrupted_study_resumes_across_levels(
 
 
 def _key_of(inputs):
-    from studies._hashing import content_key
+    from screwdoe.studies._hashing import content_key
 
     return content_key(inputs)
 
@@ -383,7 +383,7 @@ CONSTANT_SPEC = BASE + MULTIFIDELITY.replace(f"high_points = {N_HIGH}", 'high_po
 
 
 def test_a_constant_delta_study_runs_three_high_points_chosen_for_the_constant_delta(tmp_path):
-    from studies._multifidelity_study import HighSelection
+    from screwdoe.studies._multifidelity_study import HighSelection
 
     spec = parse_spec(CONSTANT_SPEC)
     assert spec.multifidelity.n_high(2) == 3  # 3 < k + 3: the linear criterion is singular

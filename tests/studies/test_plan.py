@@ -2,8 +2,8 @@ from pathlib import Path
 
 import pytest
 
-from studies._plan import plan_study
-from studies._spec import SpecError, load_spec, parse_spec
+from screwdoe.studies._plan import plan_study
+from screwdoe.studies._spec import SpecError, load_spec, parse_spec
 
 SPECS = Path(__file__).resolve().parents[2] / "studies" / "specs"
 

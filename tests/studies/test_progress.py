@@ -5,7 +5,7 @@ import math
 
 import pytest
 
-from studies._progress import PointProgress, eta_seconds, format_duration
+from screwdoe.studies._progress import PointProgress, eta_seconds, format_duration
 
 
 @pytest.mark.parametrize(

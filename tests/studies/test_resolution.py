@@ -5,9 +5,9 @@ from pathlib import Path
 
 import pytest
 
-from studies._plan import plan_study
-from studies._resolution import resolution_guard, resolve_points
-from studies._spec import parse_spec
+from screwdoe.studies._plan import plan_study
+from screwdoe.studies._resolution import resolution_guard, resolve_points
+from screwdoe.studies._spec import parse_spec
 
 SPEC = Path(__file__).resolve().parents[2] / "studies" / "specs" / "horizontal-ccd.toml"
 
@@ -68,8 +68,8 @@ def test_a_study_says_it_once_and_the_report_flags_each_affected_response(tmp_pa
     from runner_fixtures import analytic_conveyor
     from test_campaign import SPEC as TWO_FACTOR
 
-    from studies._campaign import run_study
-    from studies._runner import LocalPool
+    from screwdoe.studies._campaign import run_study
+    from screwdoe.studies._runner import LocalPool
 
     spec = parse_spec(TWO_FACTOR)
     (flag,) = resolution_guard(spec, plan_study(spec))

@@ -10,8 +10,8 @@ import time
 import pytest
 from runner_fixtures import plan_grid, quadratic_point
 
-from studies._runner import LocalPool, run_points
-from studies._store import RunStore
+from screwdoe.studies._runner import LocalPool, run_points
+from screwdoe.studies._store import RunStore
 
 
 def _values(store):
@@ -60,8 +60,8 @@ def test_failing_point_is_retried_once_then_recorded(tmp_path):
 
 
 def plan_grid_always_failing(store):
-    from studies._runner import PointTask
-    from studies._store import PlannedPoint
+    from screwdoe.studies._runner import PointTask
+    from screwdoe.studies._store import PlannedPoint
 
     store.plan(
         [PlannedPoint(key="bad", design_index=99, role="design", coded={}, natural={}, seed=0)]
@@ -73,8 +73,8 @@ _SCRIPT = textwrap.dedent("""
     import sys
     sys.path.insert(0, {here!r})
     from runner_fixtures import plan_grid, quadratic_point
-    from studies._runner import LocalPool, run_points
-    from studies._store import RunStore
+    from screwdoe.studies._runner import LocalPool, run_points
+    from screwdoe.studies._store import RunStore
 
     store = RunStore({out!r})
     tasks = plan_grid(store, 12, delay={delay})
@@ -127,7 +127,7 @@ def test_sigkill_mid_campaign_then_resume_matches_an_uninterrupted_run(tmp_path)
 
 def test_dask_local_cluster_matches_the_local_pool(tmp_path):
     distributed = pytest.importorskip("distributed")
-    from studies._runner import DaskPool
+    from screwdoe.studies._runner import DaskPool
 
     with RunStore(tmp_path / "local") as store:
         tasks = plan_grid(store, 6)
@@ -161,8 +161,8 @@ _PROGRESS_SCRIPT = textwrap.dedent("""
     import sys
     sys.path.insert(0, {here!r})
     from runner_fixtures import plan_grid, quadratic_point
-    from studies._runner import LocalPool, PointTask, run_points
-    from studies._store import PlannedPoint, RunStore
+    from screwdoe.studies._runner import LocalPool, PointTask, run_points
+    from screwdoe.studies._store import PlannedPoint, RunStore
 
     store = RunStore({out!r})
     tasks = plan_grid(store, 5, delay=0.2)
@@ -203,7 +203,7 @@ def test_dask_warm_up_runs_once_per_host_on_one_of_its_workers():
     """Two worker processes on one host share its kernel cache: the warm-up runs once, in one
     of them (not in this process), and the pool's own warm-up runs here."""
     distributed = pytest.importorskip("distributed")
-    from studies._runner import DaskPool
+    from screwdoe.studies._runner import DaskPool
 
     with (
         distributed.LocalCluster(

@@ -7,8 +7,8 @@ from concurrent.futures import Future
 
 from runner_fixtures import plan_grid, quadratic_point
 
-from studies._runner import run_points
-from studies._store import RunStore
+from screwdoe.studies._runner import run_points
+from screwdoe.studies._store import RunStore
 
 
 class _CountingPool:
@@ -54,14 +54,14 @@ def test_no_more_points_in_flight_than_the_pool_can_run(tmp_path):
 
 
 def test_planned_points_run_on_one_numba_thread_and_the_key_says_so():
-    from studies import _plan
-    from studies._spec import parse_spec
+    from screwdoe.studies import _plan
+    from screwdoe.studies._spec import parse_spec
 
     spec_text = (
         __import__("pathlib").Path(__file__).parents[2] / "studies/specs/horizontal-ccd.toml"
     ).read_text()
     plan = _plan.plan_study(parse_spec(spec_text))
-    from studies._hashing import content_key
+    from screwdoe.studies._hashing import content_key
 
     for key, inputs in plan.inputs.items():
         assert inputs["numba_threads"] == _plan.POINT_THREADS == 1
@@ -72,7 +72,7 @@ def test_point_keys_follow_the_solver_source_not_only_the_version(monkeypatch):
     import pathlib
     import re
 
-    from studies import _plan
+    from screwdoe.studies import _plan
 
     version = _plan.solver_version()
     assert re.fullmatch(r".+\+src\.[0-9a-f]{12}", version)

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 from seed004_effects import FACTORS, seed004_main_effects, seed004_predict
 
-from surrogate._coding import FactorCoding
+from screwdoe.surrogate._coding import FactorCoding
 
 
 def _codings():

@@ -9,11 +9,11 @@ import pandas as pd
 import pytest
 from sensitivity_fixtures import BASE, limestone_point, material_factor
 
-from studies._campaign import run_study
-from studies._normalise import add_normalised
-from studies._runner import LocalPool
-from studies._spec import SpecError, parse_spec
-from studies._store import RunStore
+from screwdoe.studies._campaign import run_study
+from screwdoe.studies._normalise import add_normalised
+from screwdoe.studies._runner import LocalPool
+from screwdoe.studies._spec import SpecError, parse_spec
+from screwdoe.studies._store import RunStore
 
 SPEC_PATH = Path(__file__).resolve().parents[2] / "studies" / "specs" / "limestone-sensitivity.toml"
 _CROSSED = SPEC_PATH.read_text()
@@ -88,7 +88,7 @@ def test_report_shows_the_sweeps_and_says_the_quadratic_is_not_estimable(finishe
 
 
 def test_csv_export_carries_the_normalised_columns(finished, tmp_path):
-    from studies.cli import main
+    from screwdoe.studies.cli import main
 
     out, _, frame = finished
     csv = tmp_path / "limestone.csv"
@@ -146,7 +146,7 @@ def test_a_missing_baseline_leaves_its_operating_point_unnormalised(finished):
     ],
 )
 def test_bad_crossed_specs_are_refused_naming_the_key(old, new, message):
-    from studies._plan import plan_study
+    from screwdoe.studies._plan import plan_study
 
     assert old in _CROSSED
     with pytest.raises(SpecError) as info:

@@ -4,7 +4,7 @@
 Cost: a smoke point of this screw (47-49 parcels, 4 revolutions) takes about 3 s of CPU with one
 numba thread and a warm cache (engine at c1e68bb). Two numba threads took 42 s of CPU and 85 s of
 wall time for the same point at load 10, and a different mass flow (0.778 vs 0.810 kg/s), so
-every design point runs on one thread (studies._plan.POINT_THREADS, part of its key):
+every design point runs on one thread (screwdoe.studies._plan.POINT_THREADS, part of its key):
 `screwdoe run --workers 2` and `LocalPool(1, threads_per_worker=1)` here.
 
 Checks: every report section exists, the numbers in the report are the store's, the regression
@@ -25,10 +25,10 @@ from html.parser import HTMLParser
 import numpy as np
 import pytest
 
-from studies._campaign import run_study
-from studies._runner import LocalPool
-from studies._spec import parse_spec
-from studies._store import RunStore
+from screwdoe.studies._campaign import run_study
+from screwdoe.studies._runner import LocalPool
+from screwdoe.studies._spec import parse_spec
+from screwdoe.studies._store import RunStore
 
 _SPEC = """
 name = "smoke-{name}"
@@ -239,7 +239,7 @@ _STATUS = re.compile(
 def _status(out) -> tuple[int, ...] | None:
     """`screwdoe status DIR` in its own process: (done, total, running, pending, failed)."""
     result = subprocess.run(
-        [sys.executable, "-m", "studies.cli", "status", str(out)],
+        [sys.executable, "-m", "screwdoe.studies.cli", "status", str(out)],
         capture_output=True,
         text=True,
         timeout=120,
@@ -260,7 +260,7 @@ def cli_run(tmp_path_factory):
     spec, out = root / "smoke.toml", root / "out"
     spec.write_text(SMALL)
     runner = subprocess.Popen(
-        [sys.executable, "-m", "studies.cli", "run", str(spec), "--out", str(out),
+        [sys.executable, "-m", "screwdoe.studies.cli", "run", str(spec), "--out", str(out),
          "--workers", "2", "--no-progress"],
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,

@@ -3,7 +3,7 @@ import math
 import pytest
 from seed_data import SPEED_CLEARANCE_FACTORS_TOML
 
-from studies._spec import SpecError, parse_spec
+from screwdoe.studies._spec import SpecError, parse_spec
 
 VALID = (
     """

@@ -3,7 +3,7 @@ import sqlite3
 
 import pytest
 
-from studies._store import PlannedPoint, RunStore, SpecMismatchError
+from screwdoe.studies._store import PlannedPoint, RunStore, SpecMismatchError
 
 
 def _points(n):

@@ -5,11 +5,11 @@ import sqlite3
 
 import pytest
 
-from studies._store import STORE_FILENAME, RunStore
+from screwdoe.studies._store import STORE_FILENAME, RunStore
 
 
 def test_a_store_file_without_tables_reads_as_not_there_yet(tmp_path, capsys):
-    from studies.cli import main
+    from screwdoe.studies.cli import main
 
     path = tmp_path / STORE_FILENAME
     sqlite3.connect(path).execute("PRAGMA journal_mode=WAL").close()  # file, no schema

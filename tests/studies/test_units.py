@@ -2,7 +2,7 @@ import math
 
 import pytest
 
-from studies._units import parse_length, parse_number, units_per_metre
+from screwdoe.studies._units import parse_length, parse_number, units_per_metre
 
 
 @pytest.mark.parametrize(

@@ -1,4 +1,4 @@
-"""The report's "Where the screw wears" section (studies._wear_report) and the store's
+"""The report's "Where the screw wears" section (screwdoe.studies._wear_report) and the store's
 per-region loads (RunStore.wall_regions_frame)."""
 
 from types import SimpleNamespace
@@ -7,9 +7,9 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from studies._html import HtmlDocument
-from studies._store import RunStore
-from studies._wear_report import most_worn, surface_loads, surface_table, wear_section
+from screwdoe.studies._html import HtmlDocument
+from screwdoe.studies._store import RunStore
+from screwdoe.studies._wear_report import most_worn, surface_loads, surface_table, wear_section
 
 
 def _cells(key, design_index, tip_intensity, *, pitches=3, role="design"):
@@ -66,7 +66,7 @@ def test_most_worn_names_the_surface_with_the_highest_intensity_per_point():
 
 
 def test_inlet_pitch_share_is_pitch_zeros_part_of_the_screw():
-    from studies._wear_report import inlet_pitch_shares
+    from screwdoe.studies._wear_report import inlet_pitch_shares
 
     frame = pd.DataFrame(_cells("a", 1, 50.0, pitches=4))
     frame.loc[frame["pitch"] == 0, ["shear_power", "torque"]] *= 5.0
@@ -105,7 +105,7 @@ def test_section_says_so_without_region_loads():
 
 
 def test_store_returns_each_finished_points_region_cells(tmp_path):
-    from studies._store import PlannedPoint
+    from screwdoe.studies._store import PlannedPoint
 
     cells = [c for c in _cells("k1", 0, 40.0) if c["pitch"] == 0]
     region_cols = ["pitch", "surface", "area", "shear_power", "shear_intensity", "torque"]

@@ -14,7 +14,7 @@ import seed_data
 
 @dataclass(frozen=True)
 class Factor:
-    """Duck-typed stand-in for doe.Factor (name, low, high, unit)."""
+    """Duck-typed stand-in for screwdoe.doe.Factor (name, low, high, unit)."""
 
     name: str
     low: float

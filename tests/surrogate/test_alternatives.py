@@ -9,7 +9,7 @@ import statsmodels.api as sm
 from rs_published_data import random_ccd
 from scipy import stats
 
-from surrogate import (
+from screwdoe.surrogate import (
     GaussianProcess,
     OutOfRangeWarning,
     PowerLaw,
@@ -199,7 +199,7 @@ def test_rbf_and_power_law_save_load(tmp_path):
     back = RadialBasis.load(tmp_path / "rbf.json")
     test = pd.DataFrame({"p": [3.0, 6.5], "q": [4.0, 2.5]})
     np.testing.assert_allclose(back.predict(test).mean, rbf.predict(test).mean, rtol=1e-12)
-    with pytest.raises(ValueError, match="radial_basis needs surrogate.RadialBasis.load"):
+    with pytest.raises(ValueError, match="radial_basis needs screwdoe.surrogate.RadialBasis.load"):
         runtime.load(tmp_path / "rbf.json")
     x = np.linspace(1, 9, 9)
     pl = PowerLaw("t/h").fit(pd.DataFrame({"t": x, "m": 2 * x**0.5 * (1 + 0.01 * np.sin(x))}),

@@ -8,8 +8,8 @@ import pytest
 import statsmodels.api as sm
 from scipy import stats
 
-from surrogate import ResponseSurface
-from surrogate._anova import _f_and_p, extra_ss, pure_error
+from screwdoe.surrogate import ResponseSurface
+from screwdoe.surrogate._anova import _f_and_p, extra_ss, pure_error
 
 
 def test_pure_error_by_hand():

@@ -10,9 +10,15 @@ import numpy as np
 import pytest
 from rs_published_data import CHEM_FACTORS, SEED004_FACTORS, chem_react, seed004_eq7_frame
 
-from surrogate import ResponseSurface
-from surrogate._codegen import c_identifier, c_source, hull_facets, st_identifier, st_source
-from surrogate._extrapolation import design_region
+from screwdoe.surrogate import ResponseSurface
+from screwdoe.surrogate._codegen import (
+    c_identifier,
+    c_source,
+    hull_facets,
+    st_identifier,
+    st_source,
+)
+from screwdoe.surrogate._extrapolation import design_region
 
 
 @pytest.fixture(scope="module")

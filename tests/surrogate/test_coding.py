@@ -1,12 +1,12 @@
-"""FactorCoding agrees with doe.Factor and rejects bad ranges."""
+"""FactorCoding agrees with screwdoe.doe.Factor and rejects bad ranges."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-import doe
-from surrogate import FactorCoding
+from screwdoe import doe
+from screwdoe.surrogate import FactorCoding
 
 
 def test_coding_matches_doe_factor():
@@ -23,6 +23,6 @@ def test_column_name_means_already_coded_and_errors():
     assert c.code(0.7) == pytest.approx(0.7) and c.decode(-1.0) == pytest.approx(-1.0)
     with pytest.raises(ValueError, match="factor p high must be > low"):
         FactorCoding(name="p", centre=0.0, half_range=0.0, low=0.0, high=0.0)
-    with pytest.raises(ValueError, match="factors must be doe.Factor objects"):
+    with pytest.raises(ValueError, match="factors must be screwdoe.doe.Factor objects"):
         FactorCoding.from_any(3.5)
     assert FactorCoding.from_any(c) is c

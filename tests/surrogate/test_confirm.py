@@ -9,8 +9,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from doe import Factor
-from surrogate import Minimize, Target, confirm, optimize
+from screwdoe.doe import Factor
+from screwdoe.surrogate import Minimize, Target, confirm, optimize
 
 
 def _table4_optimum():
@@ -106,7 +106,7 @@ def test_run_must_return_every_predicted_response():
 
 
 def test_run_may_return_a_result_object_with_to_dict():
-    class Result:  # the shape of solver.ConveyorResult: a to_dict() of named outputs
+    class Result:  # the shape of screwdoe.solver.ConveyorResult: a to_dict() of named outputs
         def to_dict(self):
             return {"mass_flow": 5.31, "shear_intensity": 14.56, "torque": 3.0}
 

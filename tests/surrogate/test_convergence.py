@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 from scipy import stats
 
-from surrogate import ConvergenceEvidence, assess_convergence, plot_convergence
-from surrogate._convergence import ORDER_MAX, _observed_order
+from screwdoe.surrogate import ConvergenceEvidence, assess_convergence, plot_convergence
+from screwdoe.surrogate._convergence import ORDER_MAX, _observed_order
 
 
 def _h_from_cells(*cells):

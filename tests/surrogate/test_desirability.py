@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from surrogate import InRange, Maximize, Minimize, Target, composite_desirability
+from screwdoe.surrogate import InRange, Maximize, Minimize, Target, composite_desirability
 
 
 def test_maximize_ramp_and_weight_follow_the_formula():

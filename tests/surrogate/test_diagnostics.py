@@ -7,7 +7,7 @@ import statsmodels.api as sm
 from rs_published_data import random_ccd
 from statsmodels.stats.outliers_influence import OLSInfluence
 
-from surrogate import ResponseSurface
+from screwdoe.surrogate import ResponseSurface
 
 
 def test_diagnostics_match_statsmodels_influence():

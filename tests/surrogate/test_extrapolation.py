@@ -6,8 +6,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
-import surrogate
-from surrogate._extrapolation import DesignRegion, extrapolation
+from screwdoe import surrogate
+from screwdoe.surrogate._extrapolation import DesignRegion, extrapolation
 
 SQUARE = [[0, 0], [1, 0], [0, 1], [1, 1]]
 # a two-factor inscribed CCD in the factors' coding: factorial runs at +-0.5, axial at +-1

@@ -9,8 +9,8 @@ import pytest
 from rs_published_data import random_ccd
 from scipy import stats
 
-from surrogate import ResponseSurface
-from surrogate._model_file import read_document, response_surface_document
+from screwdoe.surrogate import ResponseSurface
+from screwdoe.surrogate._model_file import read_document, response_surface_document
 
 
 @pytest.fixture(scope="module")

@@ -11,14 +11,14 @@ import pandas as pd
 import pytest
 from scipy import linalg, stats
 
-from surrogate import (
+from screwdoe.surrogate import (
     MultiFidelity,
     Prediction,
     ResponseSurface,
     min_high_points,
     select_high_points,
 )
-from surrogate._coding import FactorCoding
+from screwdoe.surrogate._coding import FactorCoding
 
 # two factors with natural units, so the coding path is exercised
 FACTORS = [
@@ -381,7 +381,7 @@ def test_auto_picks_the_constant_delta_on_a_constant_truth_and_linear_on_a_linea
 
 
 def test_auto_with_a_point_it_cannot_leave_out_ranks_behind_a_candidate_that_can():
-    from surrogate._multifidelity import LeaveOneOut, _loo_rank
+    from screwdoe.surrogate._multifidelity import LeaveOneOut, _loo_rank
 
     def loo(kind, residuals):
         res = np.asarray(residuals, dtype=float)

@@ -11,8 +11,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from doe import Factor
-from surrogate import (
+from screwdoe.doe import Factor
+from screwdoe.surrogate import (
     InfeasibleGoalsWarning,
     InRange,
     LinearConstraint,
@@ -481,8 +481,8 @@ def test_fixed_factors_count_towards_the_sphere_radius():
 
 
 def test_with_fitted_response_surfaces():
-    from doe import central_composite
-    from surrogate import ResponseSurface
+    from screwdoe.doe import central_composite
+    from screwdoe.surrogate import ResponseSurface
 
     factors = [Factor("speed_rpm", 150, 250, unit="rpm"), Factor("pitch", 75, 90, unit="mm")]
     design = central_composite(factors)

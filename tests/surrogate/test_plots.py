@@ -8,7 +8,7 @@ import pytest
 from rs_published_data import CHEM_FACTORS, Factor, chem_react, random_ccd
 from scipy import stats
 
-from surrogate import (
+from screwdoe.surrogate import (
     ResponseSurface,
     contour_plot,
     interaction_plot,
@@ -124,7 +124,7 @@ def test_write_standard_plots(tmp_path, rs):
 def test_contour_states_units_and_hold_values_and_hatches_what_the_design_never_sampled(tmp_path):
     import itertools
 
-    import surrogate
+    from screwdoe import surrogate
 
     # 2-factor inscribed CCD (factorial at coded +-0.5, axial at +-1, 3 centres) x pitch levels:
     # at the centre pitch, the design's hull in (speed, clearance) is the diamond |x| + |y| <= 1
@@ -157,7 +157,7 @@ def test_contour_states_units_and_hold_values_and_hatches_what_the_design_never_
 
 
 def test_labels_drop_a_unit_suffix_and_use_spaces():
-    from surrogate import axis_label, display_name
+    from screwdoe.surrogate import axis_label, display_name
 
     assert axis_label("speed_rpm", "rpm") == "speed [rpm]"
     assert axis_label("mass_flow_tph", "t/h") == "mass flow [t/h]"

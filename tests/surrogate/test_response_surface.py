@@ -26,7 +26,7 @@ from rs_published_data import (
 )
 from statsmodels.stats.outliers_influence import variance_inflation_factor
 
-from surrogate import OutOfRangeWarning, PerfectFitWarning, Prediction, ResponseSurface
+from screwdoe.surrogate import OutOfRangeWarning, PerfectFitWarning, Prediction, ResponseSurface
 
 # ----------------------------------------------------------------------------- published examples
 
@@ -484,7 +484,7 @@ def test_equation_coded_text(chem):
 
 
 def test_fit_on_doe_blocked_ccd():
-    import doe
+    from screwdoe import doe
 
     factors = [doe.Factor("speed_rpm", 150, 250, "rpm"), doe.Factor("pitch", 60, 100, "mm")]
     design = doe.central_composite(factors, blocks=True)

@@ -1,4 +1,4 @@
-"""surrogate.runtime: numpy-only loader, agreement with ResponseSurface, range checks."""
+"""screwdoe.surrogate.runtime: numpy-only loader, agreement with ResponseSurface, range checks."""
 
 from __future__ import annotations
 
@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 from rs_published_data import CHEM_FACTORS, chem_react, random_ccd
 
-from surrogate import ResponseSurface, runtime
+from screwdoe.surrogate import ResponseSurface, runtime
 
 
 @pytest.fixture(scope="module")
@@ -25,7 +25,7 @@ def saved(tmp_path_factory):
 def test_runtime_imports_numpy_only(saved):
     _, path = saved
     code = (
-        "import sys, surrogate.runtime as rt\n"
+        "import sys, screwdoe.surrogate.runtime as rt\n"
         f"m = rt.load({str(path)!r})\n"
         "print(m.predict({'u': 20.0, 'v': 0.3, 'w': 2.0}))\n"
         "bad = [n for n in ('statsmodels', 'sklearn', 'scipy', 'pandas', 'matplotlib')\n"

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from rs_published_data import CHEM_FACTORS, chem_react
 
-from surrogate import ResponseSurface
+from screwdoe.surrogate import ResponseSurface
 
 
 @pytest.fixture(scope="module")

@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-import doe
-from surrogate._terms import (
+from screwdoe import doe
+from screwdoe.surrogate._terms import (
     build_terms,
     canonical_order,
     evaluate_terms,

@@ -7,8 +7,8 @@ import pandas as pd
 import pytest
 import statsmodels.api as sm
 
-import surrogate
-from surrogate._transform import boxcox_profile
+from screwdoe import surrogate
+from screwdoe.surrogate._transform import boxcox_profile
 
 
 def _data() -> pd.DataFrame:

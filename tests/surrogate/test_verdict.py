@@ -11,8 +11,13 @@ import statsmodels.formula.api as smf
 from statsmodels.stats.anova import anova_lm
 from statsmodels.stats.outliers_influence import OLSInfluence
 
-import surrogate
-from surrogate._verdict import PREDICTION_GAP, confirmation_verdict, format_p, model_verdict
+from screwdoe import surrogate
+from screwdoe.surrogate._verdict import (
+    PREDICTION_GAP,
+    confirmation_verdict,
+    format_p,
+    model_verdict,
+)
 
 
 def _grid_with_centres(centres: int) -> pd.DataFrame:

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-import _validation as _validate
+import screwdoe._validation as _validate
 
 
 @pytest.mark.parametrize("value", [1, 2.5, np.float64(3.0), np.int32(4)])
