@@ -11,13 +11,15 @@ the user's cache directory instead:
 3. else ``screwdoe/numba`` in the platform's user cache directory: ``$XDG_CACHE_HOME`` or
    ``~/.cache`` on Linux, ``~/Library/Caches`` on macOS, ``%LOCALAPPDATA%`` on Windows.
 
-Inside that directory the kernels go into ``src-<digest>``, the digest of every source file of
-the solver package. numba checks a cached kernel only against the file that defines it, so a
-kernel that inlines a function from another module (the contact law, the wall kernels) would
-load stale after that module changed; the digest folder makes any change to the solver's
-sources a fresh cache. Installs never mix: inside it numba files each source folder's kernels
-under the folder's name and a hash of its absolute path. Only the ``KEEP_SOURCE_VERSIONS`` most
-recently used digest folders are kept.
+Inside that directory the kernels go into ``src-<digest>``, the digest of the solver's own
+modules (``solver/*.py``; not its subpackages, ``bulk_tests/``, which define no kernel: a test
+checks that none of them imports numba). numba checks a cached kernel only against the file
+that defines it, so a kernel that inlines a function from another module (the contact law, the
+wall kernels) would load stale after that module changed; the digest folder makes any change
+to a kernel module a fresh cache, and an edit to a bulk test recompiles nothing. Installs
+never mix: inside it numba files each source folder's kernels under the folder's name and a
+hash of its absolute path. Only the ``KEEP_SOURCE_VERSIONS`` most recently used digest folders
+are kept.
 """
 
 from __future__ import annotations
@@ -73,13 +75,14 @@ def namespace_neutral(source: bytes) -> bytes:
     return re.sub(rb"(?<![\w.])screwdoe\.(?=" + package + rb"\b)", b"", source)
 
 
-def source_digest(*package_dirs: Path) -> str:
+def source_digest(*package_dirs: Path, subpackages: bool = True) -> str:
     """12 hex digits of SHA-256 over the ``*.py`` files under ``package_dirs`` (their paths
-    relative to each directory's parent, and their bytes), in sorted order."""
+    relative to each directory's parent, and their bytes), in sorted order; with
+    ``subpackages=False`` only the files directly in each directory."""
     digest = hashlib.sha256()
     for root in package_dirs:
         root = Path(root)
-        for path in sorted(root.rglob("*.py")):
+        for path in sorted(root.rglob("*.py") if subpackages else root.glob("*.py")):
             digest.update(path.relative_to(root.parent).as_posix().encode())
             digest.update(namespace_neutral(path.read_bytes()))
     return digest.hexdigest()[:12]
@@ -106,6 +109,11 @@ def prune_source_versions(root: Path, keep: int = KEEP_SOURCE_VERSIONS) -> list[
     return removed
 
 
+def kernel_source_digest() -> str:
+    """The digest naming this source version's kernel folder: the solver's own modules."""
+    return source_digest(Path(__file__).resolve().parent, subpackages=False)
+
+
 def configure_kernel_cache() -> Path:
     """Point numba's cache at this source version's folder of `kernel_cache_dir()`; call
     before any kernel is decorated.
@@ -115,7 +123,7 @@ def configure_kernel_cache() -> Path:
     each compilation use the same directory.
     """
     root = kernel_cache_dir()
-    path = versioned_cache_dir(root, source_digest(Path(__file__).resolve().parent))
+    path = versioned_cache_dir(root, kernel_source_digest())
     if path != root:
         path.mkdir(parents=True, exist_ok=True)
         os.utime(path)  # marks this version as the most recently used

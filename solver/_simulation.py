@@ -789,7 +789,8 @@ class Simulation:
 
         if not isinstance(region, Box | Cylinder | Annulus):
             raise ValueError(
-                f"region must be a solver.Box, Cylinder or Annulus, got {type(region).__name__}"
+                "region must be a screwdoe.solver.Box, Cylinder or Annulus, "
+                f"got {type(region).__name__}"
             )
         r_min, r_max = radius_bounds(radius)
         if (count_rate is None) == (mass_rate is None):

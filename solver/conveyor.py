@@ -268,7 +268,8 @@ def _check_inputs(conveyor, material, speed_rpm, fill_level, mode, fidelity, see
         material = _materials.get(material)
     if not isinstance(material, _materials.BulkMaterial):
         raise ValueError(
-            f"material must be a solver.materials.BulkMaterial or a library name, got {material!r}"
+            "material must be a screwdoe.solver.materials.BulkMaterial or a library name, "
+            f"got {material!r}"
         )
     try:
         speed = float(speed_rpm)

@@ -78,7 +78,8 @@ def material_of(material) -> BulkMaterial:
         return materials.get(material)
     if not isinstance(material, BulkMaterial):
         raise ValueError(
-            f"material must be a solver.materials.BulkMaterial or a material name, got {material!r}"
+            "material must be a screwdoe.solver.materials.BulkMaterial or a material name, "
+            f"got {material!r}"
         )
     return material
 
@@ -92,7 +93,9 @@ def scaled_material(material, scale: float = 1.0, youngs_modulus: float | None =
         ``material`` is not a BulkMaterial, or a bad ``scale`` or ``youngs_modulus``.
     """
     if not isinstance(material, BulkMaterial):
-        raise ValueError(f"material must be a solver.materials.BulkMaterial, got {material!r}")
+        raise ValueError(
+            f"material must be a screwdoe.solver.materials.BulkMaterial, got {material!r}"
+        )
     eng = material.to_engine(scale, youngs_modulus=youngs_modulus)
     moduli = {p.youngs_modulus for p in eng.material.phases}
     return ScaledMaterial(

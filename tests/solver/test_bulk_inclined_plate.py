@@ -108,7 +108,7 @@ def test_a_material_may_be_given_by_name():
     ({"tolerance_deg": 0.0}, "tolerance_deg must be > 0 deg, got 0"),
     ({"scale": -1.0}, "scale"),
     ({"material": "granite"}, "material must be one of"),
-    ({"material": 3}, "material must be a solver.materials.BulkMaterial or a material name"),
+    ({"material": 3}, "material must be a screwdoe.solver.materials.BulkMaterial or a material"),
 ])  # fmt: skip
 def test_bad_plate_arguments_are_refused(change, message):
     kwargs = {"material": "limestone-powder", **change}

@@ -99,7 +99,10 @@ def test_developed_pitches_and_a_periodic_section_at_their_fill_agree(whole):
     fills = np.asarray(whole.details["pitch_fill"])
     developed = slice(3, len(torques) - 3)  # clear of the hopper's pitches and the outlet
     fill = float(fills[developed].mean())
-    periodic = _run(mode="periodic", fill_level=fill, fidelity="quick", seed=0)
+    # a 2-pitch periodic section of the same screw (a copy 2 pitches long: the pour of a
+    # periodic run meshes and fills the conveyor it is given, and the whole 1 m is 12 pitches)
+    section = dataclasses.replace(CENTRE, length=2 * CENTRE.pitch)
+    periodic = _run(section, mode="periodic", fill_level=fill, fidelity="quick", seed=0, pitches=2)
     per_pitch = periodic.torque / len(periodic.details["pitch_fill"])
     developed_torque = float(torques[developed].mean())
     print(f"fill of the developed pitches {fill:.3f} (periodic reached "

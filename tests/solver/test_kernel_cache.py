@@ -64,7 +64,26 @@ def test_any_source_change_moves_the_kernels_to_a_new_folder(tmp_path):
 def test_the_engine_uses_its_source_versions_folder():
     cache = Path(numba.core.config.CACHE_DIR)
     package = Path(_neighbors.__file__).resolve().parent
-    assert cache.name == f"src-{_kernel_cache.source_digest(package)}"
+    own_modules = _kernel_cache.source_digest(package, subpackages=False)
+    assert cache.name == f"src-{own_modules}" == f"src-{_kernel_cache.kernel_source_digest()}"
+
+
+def test_a_subpackage_edit_keeps_the_kernel_folder_and_no_subpackage_defines_a_kernel(tmp_path):
+    """The kernel folder follows the solver's own modules only, which is safe while the
+    subpackages (bulk_tests) compile nothing: a kernel there would be cached by numba's own
+    file check alone."""
+    root = _package(tmp_path, "a", "def f(x):\n    return x\n")
+    (root / "bulk_tests").mkdir()
+    (root / "bulk_tests" / "_heap.py").write_text("A = 1\n")
+    before = _kernel_cache.source_digest(root, subpackages=False)
+    (root / "bulk_tests" / "_heap.py").write_text("A = 2\n")
+    assert _kernel_cache.source_digest(root, subpackages=False) == before
+    assert _kernel_cache.source_digest(root) != _kernel_cache.source_digest(root, subpackages=False)
+    package = Path(_neighbors.__file__).resolve().parent
+    subpackage_files = [p for p in package.rglob("*.py") if p.parent != package]
+    assert subpackage_files, "the solver has subpackages"
+    for path in subpackage_files:
+        assert "numba" not in path.read_text(), f"{path} uses numba: hash it for the kernel cache"
 
 
 def test_only_the_most_recent_source_versions_are_kept(tmp_path):
