@@ -125,14 +125,10 @@ def interaction_range(cohesion, p, r_eff):
 
 
 @njit(cache=True, inline="always")
-def capped_overlap(capped, cap_ratio, delta, r_min):
-    """The overlap the law sees: ``delta`` (m), at most ``cap_ratio`` x ``r_min`` (m) when
-    ``capped`` (a compile-time constant: the uncapped kernels contain no test)."""
-    if capped:
-        limit = cap_ratio * r_min
-        if delta > limit:
-            return limit
-    return delta
+def capped_overlap(cap_ratio, delta, r_min):
+    """The overlap the law sees: ``delta`` (m), at most ``cap_ratio`` x ``r_min`` (m)
+    (``cap_ratio`` inf: ``delta`` itself)."""
+    return min(delta, cap_ratio * r_min)
 
 
 @njit(cache=True, inline="always")

@@ -156,14 +156,14 @@ def _block_to_body(ms, m, pos, rad, b0, b1, s_lo, wkey, whist, n_slots, base_key
 
 
 @njit(cache=True)
-def mesh_walls_chunk(rolling, cohesion, capped, prm, walls, ms, mesh, out, fields, state,
+def mesh_walls_chunk(rolling, cohesion, prm, walls, ms, mesh, out, fields, state,
                      wall_hist, n_slots, bufs, t, lo, hi, dt, g_mag, cap_ratio):  # fmt: skip
     """All mesh-wall contacts of particles lo .. hi - 1 into the buffers of chunk t.
 
     ``ms``, ``mesh``, ``out``, ``fields`` are the four parts of :class:`MeshWalls`; ``walls``
     the ``screwdoe.solver._walls.Walls`` table, ``state`` the ``ParticleState``, ``wall_hist`` the
-    ``WallHistory`` and ``bufs`` the ``ForceBuffers`` of the engine; ``capped`` and ``cap_ratio``
-    as in ``screwdoe.solver._walls.wall_contact``.
+    ``WallHistory`` and ``bufs`` the ``ForceBuffers`` of the engine; ``cap_ratio`` as in
+    ``screwdoe.solver._walls.wall_contact``.
 
     Particles go through in blocks of ``config.MESH_BLOCK`` (scratch rows t * MESH_BLOCK
     onwards belong to chunk t). Returns (contacts, status, largest overlap ratio, energy
@@ -260,7 +260,7 @@ def mesh_walls_chunk(rolling, cohesion, capped, prm, walls, ms, mesh, out, field
                     # moment on the wall (force moment and rolling moment, about the origin)
                     m0x, m0y, m0z = wtb[t, w, 0], wtb[t, w, 1], wtb[t, w, 2]
                     st, fx, fy, fz, vx, vy, vz, new, de = wall_contact_detail(
-                        rolling, cohesion, capped, p, w, key, i, (nx, ny, nz, delta, cx, cy, cz),
+                        rolling, cohesion, p, w, key, i, (nx, ny, nz, delta, cx, cy, cz),
                         wmotion, state, wall_hist, n_slots, origin_w, bufs, t, dt, g_mag,
                         cap_ratio,
                     )  # fmt: skip

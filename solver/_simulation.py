@@ -1049,8 +1049,13 @@ class Simulation:
                                  self.time)  # fmt: skip
 
     def _law_kernels(self):
-        """(advance, forces) entry points of this law, capped when the policy says so."""
-        return _step.KERNELS[(*self._codes, 1 if self.overlap_policy == "cap" else 0)]
+        """(advance, forces) entry points of this law."""
+        return _step.KERNELS[self._codes]
+
+    def _cap_ratio(self) -> float:
+        """The overlap / radius the contact law sees at most: ``overlap_stop`` with the "cap"
+        policy, else no cap (inf)."""
+        return self.overlap_stop if self.overlap_policy == "cap" else math.inf
 
     def _args_common(self):
         """The kernels' named groups: particle state, neighbour list, walls, mesh walls and
@@ -1068,7 +1073,7 @@ class Simulation:
         self._law_kernels()[1](
             self._prm, state, self._frc, self._trq, nbl, walls, mesh_walls, wh, self._bufs,
             self._bounds, self._period, dt, self.gravity, float(np.linalg.norm(self.gravity)),
-            self._range_extra, self.overlap_stop, self._run_stats,
+            self._range_extra, self._cap_ratio(), self._run_stats,
         )  # fmt: skip
 
     def _advance(self, nsteps, resume, dt, stop_ratio, stop_after):
@@ -1078,7 +1083,7 @@ class Simulation:
         self._meshes.before_advance(nsteps, dt, self.time, self._wall_table)
         state, nbl, walls, mesh_walls, wh = self._args_common()
         controls = _step.StepControls(
-            0.5 * self._skin, float(stop_ratio), self.overlap_stop, int(stop_after)
+            0.5 * self._skin, float(stop_ratio), self._cap_ratio(), int(stop_after)
         )
         result = self._law_kernels()[0](
             int(nsteps), bool(resume), self._prm, state,
@@ -1092,8 +1097,7 @@ class Simulation:
 
     def _warm_up(self) -> float:
         """Compile (or load from the disk cache) this law's kernels once per process."""
-        capped = self.overlap_policy == "cap"
-        key = (*self._codes, 1) if capped else self._codes
+        key = self._codes
         if key in COMPILE_SECONDS:
             return 0.0
         t0 = time.perf_counter()
@@ -1104,7 +1108,6 @@ class Simulation:
             gravity=(0.0, 0.0, -9.81),
             rolling_model=self.rolling_model,
             cohesion_model=self.cohesion_model,
-            overlap_policy=self.overlap_policy,
         )
         COMPILE_SECONDS[key] = math.nan  # no recursion
         tiny.add_particles([[0, 0, 1.5e-3], [0, 0, 3.6e-3]], 1e-3, m.name)

@@ -80,7 +80,7 @@ StepControls = namedtuple(
     [
         "half_skin",  # float: displacement since the last rebuild that asks for one, m
         "overlap_stop",  # float: largest overlap / radius before the loop stops (OVERLAP_LIMIT)
-        "cap_ratio",  # float: the overlap the law sees is at most this x the radius (capped laws)
+        "cap_ratio",  # float: the overlap the law sees is at most this x the radius (inf: uncapped)
         "stop_after",  # int: stop (INSERT_DUE) after the drift that opens step k of the call; -1
     ],
 )
@@ -107,7 +107,7 @@ INSERT_DUE = 7
 
 @njit(cache=True)
 def _pair_forces_chunk(
-    rolling, cohesion, capped, prm, pos, vel, omg, rad, mass, inertia, mat, start, nbr, hist,
+    rolling, cohesion, prm, pos, vel, omg, rad, mass, inertia, mat, start, nbr, hist,
     period, fb, tb, spill, slot0, t, lo, hi, dt, g_mag, range_extra, cap_ratio,
 ):  # fmt: skip
     ncont = 0
@@ -173,7 +173,7 @@ def _pair_forces_chunk(
             i_eff = ii * ij / (ii + ij)
             touching, fx, fy, fz, mx, my, mz, de = contact_law_dissipation(
                 rolling, cohesion, p, nx, ny, nz,
-                capped_overlap(capped, cap_ratio, delta, min(ri, rj)), r_eff, m_eff, i_eff,
+                capped_overlap(cap_ratio, delta, min(ri, rj)), r_eff, m_eff, i_eff,
                 min(mi, mj),
                 vx, vy, vz, omg[i, 0] - omg[j, 0], omg[i, 1] - omg[j, 1],
                 omg[i, 2] - omg[j, 2], hist, e, dt, g_mag,
@@ -221,7 +221,7 @@ def _pair_forces_chunk(
 
 @njit(cache=True, parallel=True)
 def compute_forces(
-    rolling, cohesion, capped, prm, state, nbl, walls, meshes, triangles, hits, fields,
+    rolling, cohesion, prm, state, nbl, walls, meshes, triangles, hits, fields,
     wall_hist, bufs, bounds, period, dt, g_mag, range_extra, cap_ratio,
 ):  # fmt: skip
     """Contact forces and torques of one step into the thread buffers (see module doc).
@@ -230,9 +230,6 @@ def compute_forces(
     ----------
     rolling, cohesion : int
         Law slots (compile-time constants).
-    capped : int
-        1: the law sees overlaps of at most ``cap_ratio`` x the (smaller) radius (compile-time
-        constant; 0 compiles no test).
     prm : (n_mat, n_mat) PAIR_DTYPE
         Pair parameters.
     state : ParticleState
@@ -253,11 +250,11 @@ def compute_forces(
     dt, g_mag, range_extra : float
         Time step (s), |gravity| (m/s2), largest cohesive interaction range (m).
     cap_ratio : float
-        Overlap cap / radius of capped laws.
+        The law sees overlaps of at most ``cap_ratio`` x the (smaller) radius (``inf``: no cap;
+        a run-time value, so a capped run compiles no kernels of its own).
     """
     rolling = literally(rolling)
     cohesion = literally(cohesion)
-    capped = literally(capped)
     pos, vel, omg, rad, mass, inertia, mat = state
     start, nbr, hist = nbl
     fb, tb, wfb, wtb, stats = bufs.force, bufs.torque, bufs.wall_force, bufs.wall_torque, bufs.stats
@@ -273,18 +270,18 @@ def compute_forces(
         wfb[t, :, :] = 0.0
         wtb[t, :, :] = 0.0
         npair, max_ovl, dis = _pair_forces_chunk(
-            rolling, cohesion, capped, prm, pos, vel, omg, rad, mass, inertia, mat, start, nbr,
+            rolling, cohesion, prm, pos, vel, omg, rad, mass, inertia, mat, start, nbr,
             hist, period, fb, tb, spill, spill_base[t], t, lo, hi, dt, g_mag, range_extra,
             cap_ratio,
         )  # fmt: skip
         nwall, status, wovl, wdis = walls_chunk(
-            rolling, cohesion, capped, prm, walls, state, wall_hist, n_slots, bufs, t, lo, hi,
+            rolling, cohesion, prm, walls, state, wall_hist, n_slots, bufs, t, lo, hi,
             dt, g_mag, cap_ratio,
         )  # fmt: skip
         if wovl > max_ovl:
             max_ovl = wovl
         nmesh, mstatus, movl, mdis = mesh_walls_chunk(
-            rolling, cohesion, capped, prm, walls, meshes, triangles, hits, fields, state,
+            rolling, cohesion, prm, walls, meshes, triangles, hits, fields, state,
             wall_hist, n_slots, bufs, t, lo, hi, dt, g_mag, cap_ratio,
         )  # fmt: skip
         nwall += nmesh
@@ -531,7 +528,7 @@ def finish_and_drift(state, inv_mass, inv_inertia, frc, trq, xref, bufs, bounds,
 
 @njit(cache=True)
 def advance(
-    rolling, cohesion, capped, nsteps, resume, prm, state, inv_mass, inv_inertia, frc, trq,
+    rolling, cohesion, nsteps, resume, prm, state, inv_mass, inv_inertia, frc, trq,
     xref, nbl, walls, mesh_walls, wall_hist, bufs, bounds, period, dt, gravity, g_mag,
     range_extra, controls, out_kind, out_data, surfaces, run_stats,
 ):  # fmt: skip
@@ -563,7 +560,6 @@ def advance(
     """
     rolling = literally(rolling)
     cohesion = literally(cohesion)
-    capped = literally(capped)
     half_skin, overlap_stop, cap_ratio, stop_after = controls
     n_chunks = bounds.shape[0] - 1
     chunk_disp2 = np.zeros(n_chunks)
@@ -583,7 +579,7 @@ def advance(
         if stop_after == 0:
             return 0, INSERT_DUE
     for s in range(nsteps):
-        compute_forces(rolling, cohesion, capped, prm, state, nbl, walls, meshes, triangles,
+        compute_forces(rolling, cohesion, prm, state, nbl, walls, meshes, triangles,
                        hits, fields, wall_hist, bufs, bounds, period, dt, g_mag, range_extra,
                        cap_ratio)  # fmt: skip
         npair = 0.0
@@ -640,18 +636,17 @@ def advance(
 
 @njit(cache=True)
 def forces_only(
-    rolling, cohesion, capped, prm, state, frc, trq, nbl, walls, mesh_walls, wall_hist, bufs,
+    rolling, cohesion, prm, state, frc, trq, nbl, walls, mesh_walls, wall_hist, bufs,
     bounds, period, dt, gravity, g_mag, range_extra, cap_ratio, run_stats,
 ):  # fmt: skip
     """Evaluate forces for the current state without moving anything (start of a run)."""
     rolling = literally(rolling)
     cohesion = literally(cohesion)
-    capped = literally(capped)
     wfb, wtb, stats = bufs.wall_force, bufs.wall_torque, bufs.stats
     wall_force, wall_torque = walls.force, walls.torque
     meshes, triangles, hits, fields = mesh_walls
     n_chunks = bounds.shape[0] - 1
-    compute_forces(rolling, cohesion, capped, prm, state, nbl, walls, meshes, triangles, hits,
+    compute_forces(rolling, cohesion, prm, state, nbl, walls, meshes, triangles, hits,
                    fields, wall_hist, bufs, bounds, period, dt, g_mag, range_extra,
                    cap_ratio)  # fmt: skip
     reduce_and_kick(state, state.mass, state.mass, frc, trq, bufs, bounds, gravity, 0.0)
@@ -677,10 +672,10 @@ def forces_only(
     run_stats[3] = max(run_stats[3], ovl)
 
 
-def _law_kernels(rolling, cohesion, capped):
+def _law_kernels(rolling, cohesion):
     """The compiled (advance, forces_only) entry points of one law combination.
 
-    The slot codes and the overlap cap are constants of the closures, so each combination
+    The slot codes are constants of the closures, so each combination
     compiles kernels specialised for its law (once, on first use, cached on disk: numba keys
     the cache entries of a closure by the values it closes over), and calls from Python
     dispatch without re-typing literal arguments.
@@ -693,7 +688,7 @@ def _law_kernels(rolling, cohesion, capped):
         out_kind, out_data, surfaces, run_stats,
     ):  # fmt: skip
         return advance(
-            rolling, cohesion, capped, nsteps, resume, prm, state, inv_mass, inv_inertia, frc,
+            rolling, cohesion, nsteps, resume, prm, state, inv_mass, inv_inertia, frc,
             trq, xref, nbl, walls, mesh_walls, wall_hist, bufs, bounds, period, dt, gravity,
             g_mag, range_extra, controls, out_kind, out_data, surfaces, run_stats,
         )  # fmt: skip
@@ -704,17 +699,16 @@ def _law_kernels(rolling, cohesion, capped):
         gravity, g_mag, range_extra, cap_ratio, run_stats,
     ):  # fmt: skip
         return forces_only(
-            rolling, cohesion, capped, prm, state, frc, trq, nbl, walls, mesh_walls, wall_hist,
+            rolling, cohesion, prm, state, frc, trq, nbl, walls, mesh_walls, wall_hist,
             bufs, bounds, period, dt, gravity, g_mag, range_extra, cap_ratio, run_stats,
         )  # fmt: skip
 
     return advance_law, forces_law
 
 
-#: (rolling code, cohesion code, capped 0/1) -> (advance entry point, forces entry point)
+#: (rolling code, cohesion code) -> (advance entry point, forces entry point)
 KERNELS = {
-    (rolling, cohesion, capped): _law_kernels(rolling, cohesion, capped)
+    (rolling, cohesion): _law_kernels(rolling, cohesion)
     for rolling in (ROLL_CONSTANT, ROLL_EPSD)
     for cohesion in (COH_NONE, COH_JKR, COH_ADHESION)
-    for capped in (0, 1)
 }

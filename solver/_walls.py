@@ -104,7 +104,7 @@ def find_slot(wkey, i, n_slots, key):
 
 @njit(cache=True, inline="always")
 def wall_contact_detail(
-    rolling, cohesion, capped, p, w, key, i, geo, wmotion, state, wall_hist, n_slots, origin,
+    rolling, cohesion, p, w, key, i, geo, wmotion, state, wall_hist, n_slots, origin,
     bufs, t, dt, g_mag, cap_ratio,
 ):  # fmt: skip
     """:func:`wall_contact` returning the force as well (for wall measurements).
@@ -150,7 +150,7 @@ def wall_contact_detail(
     mi = mass[i]
     i_eff = inertia[i] + mi * a_i * a_i
     touching, fx, fy, fz, mx, my, mz, dis = contact_law_dissipation(
-        rolling, cohesion, p, nx, ny, nz, capped_overlap(capped, cap_ratio, delta, ri), ri, mi,
+        rolling, cohesion, p, nx, ny, nz, capped_overlap(cap_ratio, delta, ri), ri, mi,
         i_eff, mi, vx, vy, vz, omg[i, 0] - wwx, omg[i, 1] - wwy, omg[i, 2] - wwz, whist, row,
         dt, g_mag,
     )  # fmt: skip
@@ -184,7 +184,7 @@ def wall_contact_detail(
 
 @njit(cache=True, inline="always")
 def wall_contact(
-    rolling, cohesion, capped, p, w, key, i, geo, wmotion, state, wall_hist, n_slots, origin,
+    rolling, cohesion, p, w, key, i, geo, wmotion, state, wall_hist, n_slots, origin,
     bufs, t, dt, g_mag, cap_ratio,
 ):  # fmt: skip
     """One particle-wall contact: history slot, contact law, accumulation (see module doc).
@@ -192,8 +192,8 @@ def wall_contact(
     ``geo`` = (nx, ny, nz, delta, cx, cy, cz): unit normal towards the particle, overlap (m),
     contact point (m); ``wmotion`` = wall velocity at the contact point (3, m/s) and wall
     angular velocity (3, rad/s); ``state`` the ``ParticleState``; ``bufs`` the
-    ``ForceBuffers`` (particle loads into rows of chunk t, wall loads into row t); with
-    ``capped`` (a compile-time constant) the law sees an overlap of at most ``cap_ratio`` x r_i.
+    ``ForceBuffers`` (particle loads into rows of chunk t, wall loads into row t); the law sees
+    an overlap of at most ``cap_ratio`` x r_i (``inf``: no cap).
 
     Returns
     -------
@@ -203,7 +203,7 @@ def wall_contact(
         Energy dissipated in the contact this step, J.
     """
     status, _, _, _, _, _, _, _, dis = wall_contact_detail(
-        rolling, cohesion, capped, p, w, key, i, geo, wmotion, state, wall_hist, n_slots,
+        rolling, cohesion, p, w, key, i, geo, wmotion, state, wall_hist, n_slots,
         origin, bufs, t, dt, g_mag, cap_ratio,
     )  # fmt: skip
     return status, dis
@@ -245,7 +245,7 @@ def wall_velocity_at(walls, w, cx, cy, cz):
 
 @njit(cache=True)
 def walls_chunk(
-    rolling, cohesion, capped, prm, walls, state, wall_hist, n_slots, bufs, t, lo, hi, dt, g_mag,
+    rolling, cohesion, prm, walls, state, wall_hist, n_slots, bufs, t, lo, hi, dt, g_mag,
     cap_ratio,
 ):  # fmt: skip
     """All wall contacts of particles lo .. hi - 1 into the buffers of chunk t.
@@ -277,7 +277,7 @@ def walls_chunk(
                     continue
                 wmotion = wall_velocity_at(walls, w, cx, cy, cz)
                 st, de = wall_contact(
-                    rolling, cohesion, capped, prm[mat[i], wmat[w]], w, w * KEY_STRIDE, i,
+                    rolling, cohesion, prm[mat[i], wmat[w]], w, w * KEY_STRIDE, i,
                     (nx, ny, nz, delta, cx, cy, cz), wmotion, state, wall_hist, n_slots,
                     origin, bufs, t, dt, g_mag, cap_ratio,
                 )  # fmt: skip
