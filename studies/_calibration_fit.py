@@ -512,43 +512,111 @@ class ConfirmationCheck:
     ----------
     table : pandas.DataFrame
         Per quantity: target, uncertainty, predicted, measured, measured_se, deviation
-        (measured - target), within (|deviation| <= uncertainty), status.
+        (measured - target), within (|deviation| <= uncertainty), status, and repeatability
+        (the standard deviation of one bulk test between packing seeds at the same parameters,
+        pooled over the replicated design points; NaN without replicates) and its degrees of
+        freedom, repeatability_dof.
     confirmed : bool
         Every target within its uncertainty.
+    runs : int
+        Confirmation runs averaged.
+    design_matches : pandas.DataFrame
+        The design points whose own bulk tests met every target within its uncertainty
+        (parameters and quantities); empty when none did.
     """
 
     table: pd.DataFrame
     confirmed: bool
+    runs: int = 1
+    design_matches: pd.DataFrame = None
 
     @property
     def text(self) -> str:
-        """One sentence on the confirmation."""
+        """The confirmation in a sentence; when it misses, why it may have and what to do."""
         off = self.table.index[~self.table["within"]].tolist()
         if self.confirmed:
             return (
                 "confirmed: the bulk tests at the best set meet every target within its uncertainty"
             )
-        return "not confirmed: the bulk tests at the best set miss " + ", ".join(
+        parts = ["not confirmed: the bulk tests at the best set miss " + ", ".join(
             f"{q} ({self.table.loc[q, 'measured']:.4g} against {self.table.loc[q, 'target']:g} "
             f"+- {self.table.loc[q, 'uncertainty']:g} {QUANTITIES[q].unit})" for q in off
-        )  # fmt: skip
+        )]  # fmt: skip
+        for q in off:
+            sd, u = self.table.loc[q, "repeatability"], self.table.loc[q, "uncertainty"]
+            if np.isfinite(sd) and sd / math.sqrt(self.runs) > 0.5 * u:
+                needed = math.ceil((2.0 * sd / u) ** 2)
+                parts.append(
+                    f"{q} repeats to +- {sd:.3g} {QUANTITIES[q].unit} between packing seeds "
+                    f"({self.table.loc[q, 'repeatability_dof']:d} degree(s) of freedom from the "
+                    "replicated design points), so the mean of {self.runs} confirmation "
+                    f"run(s) scatters by +- {sd / math.sqrt(self.runs):.3g} against the band of "
+                    f"+- {u:g}: about {needed} runs (confirmation_runs) would resolve it, or a "
+                    "larger bulk test"
+                )
+        matches = self.design_matches
+        if matches is not None and len(matches):
+            shown = "; ".join(
+                f"#{int(i)} (" + ", ".join(f"{c} {row[c]:.4g}" for c in matches.columns) + ")"
+                for i, row in matches.head(3).iterrows()
+            )
+            parts.append(f"design points whose own bulk tests met every target: {shown}")
+        return "; ".join(parts)
 
     def to_dict(self) -> dict:
-        return {"confirmed": self.confirmed, "text": self.text,
-                "table": self.table.reset_index().to_dict(orient="records")}  # fmt: skip
+        matches = self.design_matches
+        return {"confirmed": self.confirmed, "text": self.text, "runs": self.runs,
+                "table": self.table.reset_index().to_dict(orient="records"),
+                "design_matches": [] if matches is None
+                else matches.reset_index().to_dict(orient="records")}  # fmt: skip
 
 
-def confirm(solution: InverseSolution, measured: dict) -> ConfirmationCheck:
-    """Compare the confirmation run's ``measured`` quantities (quantity -> (value, se)) with
-    the targets and the surrogates' predictions at the best set."""
+def repeatability(data: pd.DataFrame, parameters: list[str], quantity: str) -> tuple:
+    """(standard deviation, degrees of freedom) of ``quantity`` between runs at the same
+    parameters, pooled over the replicated points of ``data`` ((NaN, 0) without replicates)."""
+    done = data[data["status"] == "done"] if "status" in data else data
+    squares, dof = 0.0, 0
+    for _, group in done.groupby(parameters):
+        values = group[quantity].dropna().to_numpy(dtype=float)
+        if len(values) > 1:
+            squares += float(((values - values.mean()) ** 2).sum())
+            dof += len(values) - 1
+    return (math.sqrt(squares / dof) if dof else math.nan), dof
+
+
+def design_matches(data: pd.DataFrame, solution: InverseSolution) -> pd.DataFrame:
+    """The design points of ``data`` whose measured quantities meet every target (see
+    `ConfirmationCheck.design_matches`), indexed by design index."""
+    p = solution.predictions
+    done = data[data["status"] == "done"] if "status" in data else data
+    ok = np.ones(len(done), dtype=bool)
+    for q in p.index:
+        ok &= (done[q] - p.loc[q, "target"]).abs().to_numpy() <= p.loc[q, "uncertainty"]
+    columns = list(solution.best) + list(p.index)
+    frame = done.loc[ok, columns]
+    return frame.set_axis(done.loc[ok, "design_index"].to_numpy() if "design_index" in done
+                          else frame.index, axis=0)  # fmt: skip
+
+
+def confirm(solution: InverseSolution, measured: dict, data: pd.DataFrame | None = None,
+            runs: int = 1) -> ConfirmationCheck:  # fmt: skip
+    """Compare the confirmation run's ``measured`` quantities (quantity -> (value, se), the
+    mean of ``runs`` runs) with the targets and the surrogates' predictions at the best set;
+    with the design points' ``data``, also each quantity's repeatability and the design points
+    that met every target."""
     p = solution.predictions
     value = np.array([measured[q][0] for q in p.index])
     se = np.array([np.nan if measured[q][1] is None else measured[q][1] for q in p.index])
     deviation = value - p["target"].to_numpy()
     within = np.abs(deviation) <= p["uncertainty"].to_numpy()
+    spread = [(math.nan, 0) if data is None else repeatability(data, list(solution.best), q)
+              for q in p.index]  # fmt: skip
     table = pd.DataFrame({
         "target": p["target"], "uncertainty": p["uncertainty"], "predicted": p["predicted"],
         "measured": value, "measured_se": se, "deviation": deviation, "within": within,
         "status": np.where(within, "pass", "fail"),
+        "repeatability": [sd for sd, _ in spread], "repeatability_dof": [n for _, n in spread],
     }, index=p.index)  # fmt: skip
-    return ConfirmationCheck(table=table, confirmed=bool(within.all()))
+    matches = None if data is None else design_matches(data, solution)
+    return ConfirmationCheck(table=table, confirmed=bool(within.all()), runs=int(runs),
+                             design_matches=matches)  # fmt: skip

@@ -109,12 +109,19 @@ def _targets(doc, spec, solution, confirmation) -> None:
         if confirmation is not None:
             c = confirmation.table.loc[t.quantity]
             row.update({"confirmation": c["measured"], "confirmation s.e.": c["measured_se"],
-                        "deviation": c["deviation"], "status": c["status"]})  # fmt: skip
+                        "deviation": c["deviation"], "repeatability": c["repeatability"],
+                        "status": c["status"]})  # fmt: skip
         rows.append(row)
     doc.table(pd.DataFrame(rows).set_index("quantity"), status_column="status",
               caption="Each target with its uncertainty; the surrogates' prediction at the best "
               "set; the bulk tests at the best set (mean of the confirmation runs), pass when "
-              "within the uncertainty.")  # fmt: skip
+              "within the uncertainty; repeatability: one bulk test's standard deviation "
+              "between packing seeds at equal parameters (replicated design points).")  # fmt: skip
+    matches = None if confirmation is None else confirmation.design_matches
+    if matches is not None and len(matches):
+        doc.table(matches.rename_axis("design_index"), caption="Design points whose own bulk "
+                  "tests met every target within its uncertainty: measured sets, not "
+                  "surrogate predictions.")  # fmt: skip
 
 
 def _parameters(doc, spec, solution) -> None:

@@ -158,7 +158,7 @@ def run_calibration(spec: CalibrationSpec, out_dir: str | Path, pool, *,
         if solution is not None and solution.verdict.status != "fail":
             tasks = _confirmation_tasks(spec, plan, solution.best, store)
             run_points(store, tasks, evaluate, pool, progress=progress, label="confirmation")
-            confirmation = _confirmation_from_store(spec, plan, solution, store)
+            confirmation = _confirmation_from_store(spec, plan, solution, store, analysis.data)
         material = None
         if confirmation is not None:
             material = _write_material(spec, plan, analysis, confirmation, out_dir)
@@ -216,9 +216,11 @@ def _confirmation_tasks(spec, plan, best: dict, store: RunStore) -> list[PointTa
     return tasks
 
 
-def _confirmation_from_store(spec, plan, solution: InverseSolution,
-                             store: RunStore) -> ConfirmationCheck | None:  # fmt: skip
-    """The confirmation check from the stored runs at the best set, once all have finished."""
+def _confirmation_from_store(spec, plan, solution: InverseSolution, store: RunStore,
+                             design: pd.DataFrame) -> ConfirmationCheck | None:  # fmt: skip
+    """The confirmation check from the stored runs at the best set, once all have finished
+    (``design``: the design points, for the repeatability and the points that met the
+    targets)."""
     keys = [key for key, _ in _confirmation_points(spec, plan, solution.best)]
     frame = store.points_frame(CONFIRMATION_ROLE)
     rows = frame[frame["key"].isin(keys) & (frame["status"] == "done")] if len(frame) else frame
@@ -233,7 +235,7 @@ def _confirmation_from_store(spec, plan, solution: InverseSolution,
             se = rows[f"{q}_stderr"].iloc[0]
             se = None if se is None or pd.isna(se) else float(se)
         measured[q] = (float(values.mean()), se)
-    return confirm(solution, measured)
+    return confirm(solution, measured, design, runs=len(rows))
 
 
 def _write_material(spec, plan, analysis: CalibrationAnalysis, confirmation,

@@ -11,8 +11,10 @@ from calibration_fixtures import NOISE, analytic_bulk_tests, laws, spec_text
 
 from screwdoe.studies._calibration_fit import (
     InverseProblem,
+    confirm,
     fit_quality,
     fit_quantities,
+    repeatability,
     solve_inverse,
 )
 from screwdoe.studies._calibration_plan import plan_calibration
@@ -171,3 +173,42 @@ def test_fit_quality_reports_leave_one_out_errors(recovery):
             row["rmse_loo"] / spec.target(q).uncertainty
         )
         assert row["loo_over_uncertainty"] < 1.0
+
+
+def test_a_missed_confirmation_says_how_noisy_the_test_is_and_which_points_met_the_targets(
+    recovery,
+):
+    """The repeatability is the pooled within-replicate standard deviation (checked against
+    numpy's per-group variances), the runs it would take follow (2 sd / u)^2, and a design point
+    whose own measurements meet every target is named; one that misses by a hair is not."""
+    targets, spec, problem, solution = recovery
+    angle, density = targets["angle_of_repose_deg"], targets["bulk_density"]
+    rows = [  # design index, friction, rolling, angle, density
+        (0, 0.30, 0.20, angle - 6.0, density + 40.0),
+        (1, 0.50, 0.40, angle - 1.5, density + 5.0),  # replicate pair A
+        (2, 0.50, 0.40, angle + 3.0, density - 5.0),
+        (3, 0.70, 0.10, angle + 0.5, density - 10.0),  # meets both targets
+        (4, 0.20, 0.50, angle + 0.2, density + 15.5),  # misses density by 0.5 kg/m3
+        (5, 0.60, 0.30, angle - 2.0, density),  # replicate pair B (three runs)
+        (6, 0.60, 0.30, angle + 1.2, density + 2.0),
+        (7, 0.60, 0.30, angle + 1.5, density - 2.0),
+    ]
+    data = pd.DataFrame(rows, columns=["design_index", "friction", "rolling_friction",
+                                       "angle_of_repose_deg", "bulk_density"])  # fmt: skip
+    data["status"] = "done"
+    groups = [np.array([-1.5, 3.0]), np.array([-2.0, 1.2, 1.5])]
+    expected = np.sqrt(sum(g.var(ddof=1) * (len(g) - 1) for g in groups) / 3)
+    sd, dof = repeatability(data, ["friction", "rolling_friction"], "angle_of_repose_deg")
+    assert dof == 3 and sd == pytest.approx(expected, rel=1e-12)
+    measured = {"angle_of_repose_deg": (angle + 3.0, 1.0), "bulk_density": (density, 3.0)}
+    check = confirm(solution, measured, data, runs=2)
+    assert not check.confirmed
+    assert list(check.design_matches.index) == [3]
+    text = check.text
+    assert f"repeats to +- {expected:.3g} deg" in text and "3 degree(s) of freedom" in text
+    assert f"about {int(np.ceil((2 * expected / 1.0) ** 2))} runs" in text
+    assert "#3 (friction 0.7, rolling_friction 0.1" in text and "#4" not in text
+    # a quiet test that misses gets no repeatability advice; no data, no design points
+    quiet = confirm(solution, measured)
+    assert "repeats" not in quiet.text and quiet.design_matches is None
+    assert quiet.text.startswith("not confirmed: the bulk tests at the best set miss")
