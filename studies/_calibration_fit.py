@@ -589,6 +589,8 @@ def design_matches(data: pd.DataFrame, solution: InverseSolution) -> pd.DataFram
     `ConfirmationCheck.design_matches`), indexed by design index."""
     p = solution.predictions
     done = data[data["status"] == "done"] if "status" in data else data
+    if "role" in done:
+        done = done[done["role"] == "design"]
     ok = np.ones(len(done), dtype=bool)
     for q in p.index:
         ok &= (done[q] - p.loc[q, "target"]).abs().to_numpy() <= p.loc[q, "uncertainty"]

@@ -35,7 +35,7 @@ def _unit(q: str) -> str:
 
 def write_calibration_report(spec, plan, analysis, confirmation, material_file,
                              confirmation_points: pd.DataFrame, study_row: dict,
-                             path: Path) -> Path:  # fmt: skip
+                             path: Path, rounds: tuple = ()) -> Path:  # fmt: skip
     """Write the report to ``path`` (figures beside it in ``figures/``); returns ``path``.
 
     Parameters
@@ -50,6 +50,8 @@ def write_calibration_report(spec, plan, analysis, confirmation, material_file,
     study_row : dict
         The store's study record (versions).
     path : Path
+    rounds : tuple of RefinementRound
+        Every best set and its confirmation, the last one's shown above the others.
     """
     figures = Path(path).parent / "figures"
     figures.mkdir(parents=True, exist_ok=True)
@@ -57,13 +59,18 @@ def write_calibration_report(spec, plan, analysis, confirmation, material_file,
     solution = analysis.solution
     _summary(doc, spec, analysis, confirmation, material_file, confirmation_points)
     _targets(doc, spec, solution, confirmation)
+    if len(rounds) > 1:
+        _rounds(doc, spec, rounds)
     if solution is not None:
         _parameters(doc, spec, solution)
         _region(doc, spec, analysis, figures)
         _sensitivity(doc, spec, solution, figures)
         _reach(doc, solution)
     _quality(doc, spec, analysis, confirmation, figures)
-    _points(doc, spec, analysis.data, confirmation_points)
+    design = analysis.data
+    if "role" in design:
+        design = design[design["role"] == "design"]
+    _points(doc, spec, design, confirmation_points)
     _metadata(doc, spec, plan, analysis.data, study_row)
     return doc.write(path)
 
@@ -122,6 +129,21 @@ def _targets(doc, spec, solution, confirmation) -> None:
         doc.table(matches.rename_axis("design_index"), caption="Design points whose own bulk "
                   "tests met every target within its uncertainty: measured sets, not "
                   "surrogate predictions.")  # fmt: skip
+
+
+def _rounds(doc, spec, rounds) -> None:
+    doc.heading("Refinement rounds")
+    rows = []
+    for r in rounds:
+        row = {"round": r.index, "points fitted": r.points, **r.best}
+        if r.confirmation is not None:
+            row.update(r.confirmation.table["measured"].to_dict())
+            row["status"] = "pass" if r.confirmation.confirmed else "fail"
+        rows.append(row)
+    doc.table(pd.DataFrame(rows).set_index("round"), status_column="status",
+              caption="Each round's best set and its confirmation (mean of the runs). Round 0 "
+              "is fitted on the design points; each later round adds the confirmation runs "
+              "of the rounds before it, measured where the surrogates had been wrong.")  # fmt: skip
 
 
 def _parameters(doc, spec, solution) -> None:

@@ -9,6 +9,8 @@ bulk tests run at, and the base material::
     seed = 0
     replicates = 2               # extra runs at the centre of the ranges (pure error)
     confirmation_runs = 2        # bulk tests at the best set (seeds seed, seed + 1, ...), averaged
+    refinements = 2              # after a missed confirmation: its runs join the fit, the best
+                                 # set is solved again and confirmed, up to this many times
 
     [material]
     name = "limestone-powder"    # a library name or a material file (*.toml)
@@ -95,6 +97,7 @@ _TOP_KEYS = {
     "seed",
     "replicates",
     "confirmation_runs",
+    "refinements",
     "material",
     "conveyor",
     "scaling",
@@ -164,6 +167,7 @@ class CalibrationSpec:
     conveyor: dict[str, Any] | None = None
     scaling: dict[str, float] | None = None
     confirmation_runs: int = 1
+    refinements: int = 0
     text: str = field(repr=False, default="")
 
     @property
@@ -239,6 +243,7 @@ def parse_calibration_spec(text: str, *, source: str = "<spec>") -> CalibrationS
         conveyor=_conveyor(raw["conveyor"]) if "conveyor" in raw else None,
         scaling=_scaling(raw["scaling"]) if "scaling" in raw else None,
         confirmation_runs=_integer("confirmation_runs", raw.get("confirmation_runs", 1), minimum=1),
+        refinements=_integer("refinements", raw.get("refinements", 0), minimum=0),
         text=text,
     )
 

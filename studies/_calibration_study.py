@@ -67,6 +67,24 @@ class CalibrationAnalysis:
 
 
 @dataclass(frozen=True)
+class RefinementRound:
+    """One best set and its confirmation: round 0 from the design points, round r > 0 with the
+    confirmation runs of rounds 0 .. r - 1 in the fit as well."""
+
+    index: int
+    best: dict
+    points: int
+    confirmation: ConfirmationCheck | None
+
+    def to_dict(self) -> dict:
+        c = self.confirmation
+        return {"round": self.index, "best": dict(self.best), "points_fitted": self.points,
+                "confirmed": None if c is None else c.confirmed,
+                "measured": None if c is None else c.table["measured"].to_dict(),
+                "text": None if c is None else c.text}  # fmt: skip
+
+
+@dataclass(frozen=True)
 class CalibrationOutcome:
     """What a calibration run produced."""
 
@@ -78,6 +96,7 @@ class CalibrationOutcome:
     analysis: CalibrationAnalysis
     confirmation: ConfirmationCheck | None
     plan: CalibrationPlan
+    rounds: tuple[RefinementRound, ...] = ()
 
     @property
     def calibrated(self) -> bool:
@@ -98,6 +117,7 @@ class CalibrationOutcome:
             "solution": None if s is None else s.to_dict(),
             "analysis_error": self.analysis.error,
             "confirmation": None if self.confirmation is None else self.confirmation.to_dict(),
+            "rounds": [r.to_dict() for r in self.rounds],
             "fit_quality": self.analysis.quality.reset_index().to_dict(orient="records"),
             "scaling": self.plan.scaling.to_dict(),
         }
@@ -152,21 +172,60 @@ def run_calibration(spec: CalibrationSpec, out_dir: str | Path, pool, *,
         if real and todo:
             _warm_kernels(pool, todo[0].inputs, progress)
         run_points(store, tasks, evaluate, pool, progress=progress, label="bulk-test points")
-        analysis = analyse(spec, store.points_frame("design"))
-        confirmation = None
-        solution = analysis.solution
-        if solution is not None and solution.verdict.status != "fail":
-            tasks = _confirmation_tasks(spec, plan, solution.best, store)
-            run_points(store, tasks, evaluate, pool, progress=progress, label="confirmation")
-            confirmation = _confirmation_from_store(spec, plan, solution, store, analysis.data)
+        analysis, confirmation, rounds = _solve_and_confirm(spec, plan, store, evaluate, pool,
+                                                            progress)  # fmt: skip
         material = None
         if confirmation is not None:
             material = _write_material(spec, plan, analysis, confirmation, out_dir)
-        report = _write_outputs(spec, plan, analysis, confirmation, material, store, out_dir)
+        report = _write_outputs(spec, plan, analysis, confirmation, material, store, out_dir,
+                                rounds)  # fmt: skip
         counts = store.progress()
     return CalibrationOutcome(out_dir=out_dir, report=report, material_file=material,
                               done=counts.done, failed=counts.failed, analysis=analysis,
-                              confirmation=confirmation, plan=plan)  # fmt: skip
+                              confirmation=confirmation, plan=plan, rounds=rounds)  # fmt: skip
+
+
+def _solve_and_confirm(spec, plan, store: RunStore, evaluate, pool, progress: bool):
+    """Solve the inverse problem on the design points and confirm the best set; while the
+    confirmation misses and ``spec.refinements`` allows, fit again with the confirmation runs
+    added (measurements where the surrogates were wrong) and confirm the new best set.
+
+    A resumed run replays the same rounds: each round's data are the design points and the
+    confirmation runs of the rounds before it, selected by their keys. It stops early when a
+    round's best set is one already confirmed (no new information).
+
+    Returns
+    -------
+    (CalibrationAnalysis, ConfirmationCheck or None, tuple of RefinementRound)
+        The last round's analysis and confirmation, and every round.
+    """
+    design = store.points_frame("design")
+    analysis = analyse(spec, design)
+    confirmation, rounds, joined, seen = None, [], [], set()
+    for index in range(spec.refinements + 1):
+        solution = analysis.solution
+        if solution is None or solution.verdict.status == "fail":
+            break
+        tasks = _confirmation_tasks(spec, plan, solution.best, store)
+        label = "confirmation" if index == 0 else f"confirmation, refinement {index}"
+        run_points(store, tasks, evaluate, pool, progress=progress, label=label)
+        confirmation = _confirmation_from_store(spec, plan, solution, store, analysis.data)
+        rounds.append(RefinementRound(index, dict(solution.best), len(analysis.data),
+                                      confirmation))  # fmt: skip
+        keys = tuple(t.key for t in tasks)
+        if confirmation is None or confirmation.confirmed or keys in seen:
+            break
+        if index == spec.refinements:
+            break
+        seen.add(keys)
+        joined += keys
+        confirmations = store.points_frame(CONFIRMATION_ROLE)
+        added = confirmations[confirmations["key"].isin(joined)
+                              & (confirmations["status"] == "done")]  # fmt: skip
+        log.info("refinement %d: the confirmation missed; fitting again with %d confirmation "
+                 "runs added", index + 1, len(added))  # fmt: skip
+        analysis = analyse(spec, pd.concat([design, added], ignore_index=True))
+    return analysis, confirmation, tuple(rounds)
 
 
 def analyse(spec: CalibrationSpec, data: pd.DataFrame) -> CalibrationAnalysis:
@@ -250,7 +309,7 @@ def _write_material(spec, plan, analysis: CalibrationAnalysis, confirmation,
 
 
 def _write_outputs(spec, plan, analysis, confirmation, material, store: RunStore,
-                   out_dir: Path) -> Path:  # fmt: skip
+                   out_dir: Path, rounds: tuple = ()) -> Path:  # fmt: skip
     """The record (JSON), the consistent samples (CSV) and the report; returns the report."""
     from screwdoe.studies._calibration_report import write_calibration_report
 
@@ -263,6 +322,7 @@ def _write_outputs(spec, plan, analysis, confirmation, material, store: RunStore
         "fit_quality": analysis.quality.reset_index().to_dict(orient="records"),
         "solution": None if solution is None else solution.to_dict(),
         "confirmation": None if confirmation is None else confirmation.to_dict(),
+        "rounds": [r.to_dict() for r in rounds],
     }
     text = json.dumps(_plain(record), indent=1, allow_nan=False)
     (out_dir / RECORD_FILENAME).write_text(text + "\n", encoding="utf-8")
@@ -270,7 +330,7 @@ def _write_outputs(spec, plan, analysis, confirmation, material, store: RunStore
         solution.consistent.to_csv(out_dir / CONSISTENT_FILENAME, index=False)
     return write_calibration_report(
         spec, plan, analysis, confirmation, material, store.points_frame(CONFIRMATION_ROLE),
-        store.study() or {}, out_dir / REPORT_FILENAME,
+        store.study() or {}, out_dir / REPORT_FILENAME, rounds=rounds,
     )  # fmt: skip
 
 

@@ -62,6 +62,7 @@ def test_a_valid_spec_is_read_with_its_defaults():
     ('fidelity = "smoke"', 'fidelity = "draft"',
      "fidelity must be one of smoke, quick, fine, paper, got 'draft'"),
     ("seed = 0", "seed = 0\ncolour = 1", "unknown key colour; allowed:"),
+    ("seed = 0", "seed = 0\nrefinements = -1", "refinements must be >= 0, got -1"),
     ('[material]\nname = "limestone-powder"', '[material]\nname = "limestone-powder"\n'
      'output = "a/b"', "material.output must be a name without"),
 ])  # fmt: skip

@@ -158,3 +158,60 @@ def test_a_material_file_as_the_base_enters_the_keys_by_content(calibrated, tmp_
     base.write_text(base.read_text().replace("restitution = 0.5", "restitution = 0.6", 1))
     second = {p.key for p in plan_calibration(parse_calibration_spec(text)).points}
     assert first.isdisjoint(second)
+
+
+#: Parameter sets (friction, rolling friction) of the design, set by the test.
+DESIGN_SETS: set = set()
+
+
+def biased_off_the_design(inputs):
+    """The stand-in with the angle 3 deg higher at every parameter set outside the design:
+    surrogates fitted on the design cannot see it, so every confirmation misses."""
+    outcome = analytic_bulk_tests(inputs)
+    o = inputs["material"]["overrides"]
+    if (o["friction"], o["rolling_friction"]) not in DESIGN_SETS:
+        angle, se = outcome.responses["angle_of_repose_deg"]
+        outcome.responses["angle_of_repose_deg"] = (angle + 3.0, se)
+    return outcome
+
+
+def test_a_missed_confirmation_is_refined_with_its_own_runs_and_resumes_the_same(tmp_path):
+    """Each refinement fits again with the missed confirmation's runs added and confirms the
+    new best set, up to `refinements` rounds; a second run replays the same rounds without
+    running anything; a confirmed first round runs no refinement."""
+    from screwdoe.studies._calibration_plan import plan_calibration
+
+    spec = parse_calibration_spec(
+        spec_text(TARGETS, extra="confirmation_runs = 2\nrefinements = 2")
+    )
+    plan = plan_calibration(spec)
+    DESIGN_SETS.clear()
+    DESIGN_SETS.update((p.natural["friction"], p.natural["rolling_friction"]) for p in plan.points)
+    pool = CountingPool()
+    outcome = run_calibration(spec, tmp_path / "refined", pool, evaluate=biased_off_the_design,
+                              progress=False)  # fmt: skip
+    rounds = outcome.rounds
+    assert len(rounds) == 3 and not outcome.calibrated
+    for before, after in zip(rounds, rounds[1:], strict=False):
+        assert not before.confirmation.confirmed
+        assert after.points == before.points + 2  # the confirmation runs joined the fit
+        assert after.best != before.best
+    assert rounds[0].confirmation.table.loc["angle_of_repose_deg", "deviation"] > 2.0
+    assert outcome.confirmation is rounds[-1].confirmation
+    assert outcome.analysis.solution.best == rounds[-1].best
+    assert len(outcome.analysis.data) == 18 + 4
+    assert len(pool.submitted) == 16 + 2 + 2 * 3
+    record = json.loads((tmp_path / "refined" / "calibration.json").read_text())
+    assert [r["round"] for r in record["rounds"]] == [0, 1, 2]
+    assert "Refinement rounds" in (tmp_path / "refined" / "calibration.html").read_text()
+    again = CountingPool()
+    resumed = run_calibration(spec, tmp_path / "refined", again, evaluate=biased_off_the_design,
+                              progress=False)  # fmt: skip
+    assert again.submitted == []
+    assert [r.best for r in resumed.rounds] == [r.best for r in rounds]
+    # the plain stand-in confirms at once: no refinement runs
+    smooth = CountingPool()
+    confirmed = run_calibration(spec, tmp_path / "smooth", smooth, evaluate=analytic_bulk_tests,
+                                progress=False)  # fmt: skip
+    assert confirmed.calibrated and len(confirmed.rounds) == 1
+    assert len(smooth.submitted) == 16 + 2 + 2
