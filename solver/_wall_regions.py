@@ -153,6 +153,38 @@ def developed_length_factor(pitch_torques, simulated_pitches: int, full_pitches:
     return (total + float(t[-2]) * (full_pitches - simulated_pitches)) / total
 
 
+def developed_conveying_intensity(pitch_work, pitch_area, simulated_pitches: int,
+                                  full_pitches: float) -> float:  # fmt: skip
+    """Shear intensity (W/m2) of the whole conveyor's conveying flight from a truncated run, by
+    the rule of `developed_length_factor`: the conveying pitches 1 .. n - 2 as simulated, and
+    the ``full_pitches - simulated_pitches`` pitches beyond them like the last conveying pitch
+    (its shear work rate and its area), over the area of all of them. The inlet pitch 0 and the
+    outlet pitch n - 1 are not conveying flight (seed 004's region).
+
+    Parameters
+    ----------
+    pitch_work : (n,) float
+        Shear work rate on each simulated pitch's flight, W.
+    pitch_area : (n,) float
+        That flight's area, m2.
+    simulated_pitches : int
+        n >= 3.
+    full_pitches : float
+        The whole conveyor's length over its pitch (>= n).
+    """
+    w = np.asarray(pitch_work, dtype=float)
+    a = np.asarray(pitch_area, dtype=float)
+    if simulated_pitches < 3 or w.shape != (simulated_pitches,) or a.shape != w.shape:
+        raise ValueError(
+            f"pitch_work and pitch_area must hold >= 3 pitches (inlet, conveying, last), got "
+            f"{w.shape} and {a.shape}"
+        )
+    beyond = max(0.0, full_pitches - simulated_pitches)
+    work = float(w[1:-1].sum()) + beyond * float(w[-2])
+    area = float(a[1:-1].sum()) + beyond * float(a[-2])
+    return work / area
+
+
 def developing_ratio(pitch_torques) -> float:
     """Torque of the last two conveying pitches, the earlier over the later (pitches n - 3 and
     n - 2 of n >= 4 simulated pitches; nan with fewer or a last conveying torque <= 0): 1 for

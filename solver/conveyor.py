@@ -94,6 +94,10 @@ FEED_CHUNKS_PER_REVOLUTION = 8
 
 #: Region codes of the flight in geometry meshes (face_plus_x, face_minus_x, rim).
 _FLIGHT_REGIONS = ("face_plus_x", "face_minus_x", "rim")
+#: Their surface classes (indices into `_wall_regions.SURFACES`).
+_FLIGHT_SURFACES = tuple(
+    _wall_regions.SURFACES.index(_wall_regions.SURFACE_OF_REGION[r]) for r in _FLIGHT_REGIONS
+)
 
 #: Bed-kinematics signals sampled with the responses (see _conveyor_measure.bed_kinematics).
 _BED_KINEMATICS = ("axial_speed_ratio", "corotation")
@@ -885,8 +889,7 @@ class _ConveyorRun:
         return {
             "length_factor": torque_factor,
             "region_torque": float(loads[..., 0].sum()),
-            "shear_intensity": float(shear_screw[self.flight_mask].sum())
-            / (self.flight_area * self.period),
+            "shear_intensity": self._shear_intensity(shear_screw, loads),
             "wear_rate": k_over_h
             * float(shear_screw.sum() * shear_factor + shear_housing.sum() * self.length_scale)
             / self.period,
@@ -975,6 +978,19 @@ class _ConveyorRun:
             _wall_regions.developed_length_factor(per_pitch[:, 0], n, full),
             _wall_regions.developed_length_factor(per_pitch[:, 1], n, full),
         )
+
+    def _shear_intensity(self, shear_screw, loads) -> float:
+        """Shear intensity of one revolution on the conveying flight, W/m2: over the simulated
+        flight between the inlet pitch and the last pitch; for a truncated run, over the whole
+        conveyor's by the developed-length rule (`_wall_regions.developed_conveying_intensity`:
+        the inlet's still-decaying pitches would otherwise stand for the whole length)."""
+        if self.length_scale == 1.0:
+            return float(shear_screw[self.flight_mask].sum()) / (self.flight_area * self.period)
+        flight = list(_FLIGHT_SURFACES)
+        return _wall_regions.developed_conveying_intensity(
+            loads[:, flight, 1].sum(axis=1), self.regions.cell_areas()[:, flight].sum(axis=1),
+            self.regions.n_pitches, self.conveyor.length / self.conveyor.pitch,
+        )  # fmt: skip
 
     def _developing_ratio(self, pitch_torques) -> float:
         """The last two conveying pitches' window torque ratio (`_wall_regions.

@@ -47,8 +47,9 @@ def full():
 
 def test_a_truncated_full_run_is_the_short_screw_with_length_responses_scaled():
     """max_pitches simulates the first pitches only: the same run as a screw of that length,
-    with torque, power and wear rate scaled to the whole length by the last conveying pitch (mass
-    flow and shear intensity as they are)."""
+    with torque, power, wear rate and the conveying flight's shear intensity extended to the
+    whole length by the last conveying pitch (mass flow as it is; with 3 pitches the one
+    conveying pitch is the shear intensity of both)."""
     import dataclasses
 
     from screwdoe.solver import _fidelity

@@ -67,6 +67,30 @@ def test_a_decaying_torque_profile_is_overestimated_less_the_more_pitches_are_si
     assert math.isnan(R.developing_ratio([1.0, 0.5, 0.2]))
 
 
+def test_the_conveying_shear_intensity_of_a_truncated_run_extends_its_last_conveying_pitch():
+    """By hand: pitches 1 .. n - 2 as simulated plus the last conveying pitch's work and area
+    for each unsimulated pitch; on a whole screw whose shear work decays to a plateau, the
+    estimate from its first n pitches closes on the whole conveying flight's intensity."""
+    work, area = [9.0, 3.0, 2.0, 0.5], [1.0, 1.0, 1.0, 0.8]
+    expected = (3.0 + 2.0 + 6.0 * 2.0) / (2.0 + 6.0 * 1.0)
+    assert R.developed_conveying_intensity(work, area, 4, 10.0) == pytest.approx(expected)
+    assert R.developed_conveying_intensity(work, area, 4, 4.0) == pytest.approx(5.0 / 2.0)
+    k = np.arange(12)
+    whole = 0.2 + 3.0 * np.exp(-k / 1.2)  # W per pitch
+    whole[-1] = 0.1  # the outlet pitch
+    areas = np.full(12, 0.01)
+    exact = whole[1:-1].sum() / areas[1:-1].sum()
+    errors = []
+    for n in (4, 6, 8):
+        simulated = np.append(whole[: n - 1], whole[-1])
+        estimate = R.developed_conveying_intensity(simulated, areas[:n], n, 12.0)
+        errors.append(estimate / exact - 1.0)
+    assert all(e > 0 for e in errors) and errors[0] > errors[1] > errors[2]
+    assert errors[2] < 0.05
+    with pytest.raises(ValueError, match="pitch_work and pitch_area must hold >= 3 pitches"):
+        R.developed_conveying_intensity([1.0, 2.0], [1.0, 1.0], 2, 12.0)
+
+
 @pytest.fixture(scope="module")
 def smoke_run():
     with warnings.catch_warnings():
@@ -107,6 +131,12 @@ def test_a_truncated_run_scales_only_the_developed_pitches(smoke_run):
         steady["torque"], steady["region_torque"] * steady["length_factor"], rtol=1e-12
     )
     assert smoke_run.torque == pytest.approx(steady["torque"].mean(), rel=1e-9)
+    # the conveying flight's shear intensity by the same rule, from the region table's cells
+    cells = smoke_run.wall_regions
+    flight = cells[cells["surface"].isin(["pushing_face", "trailing_face", "rim"])]
+    by_pitch = flight.groupby("pitch")[["shear_power", "area"]].sum().to_numpy()
+    intensity = R.developed_conveying_intensity(by_pitch[:, 0], by_pitch[:, 1], 4, full)
+    assert smoke_run.shear_intensity == pytest.approx(intensity, rel=1e-9)
 
 
 def test_the_region_fields_are_written_to_vtk_and_csv(tmp_path):
