@@ -65,6 +65,7 @@ def make_grid(pos, box_lo, period, cell_size, max_cells):
     lo = np.empty(3)
     size = np.empty(3)
     counts = np.empty(3, dtype=np.int64)
+    extent = np.zeros(3)
     n = pos.shape[0]
     for a in range(3):
         if period[a] > 0.0:
@@ -81,16 +82,19 @@ def make_grid(pos, box_lo, period, cell_size, max_cells):
             else:
                 pmin = pmax = 0.0
             lo[a] = pmin - 1e-9 - 1e-9 * abs(pmin)
-            counts[a] = max(1, int((pmax - lo[a]) // cell_size) + 1)
+            extent[a] = pmax - lo[a]
+            counts[a] = max(1, int(extent[a] // cell_size) + 1)
             size[a] = cell_size
-    # coarsen non-periodic axes when a few far particles would blow up the grid
+    # coarsen non-periodic axes when a few far particles would blow up the grid; the count is
+    # recomputed from the extent, so it falls at every pass (c cells of size s hold extent < c s,
+    # which 2 s covers in at most c // 2 + 1 < c cells for c >= 2), down to one cell per axis
     while counts.prod() > max_cells:
         free = [a for a in range(3) if period[a] <= 0.0 and counts[a] > 1]
         if not free:
             break
         a = max(free, key=lambda k: counts[k])
         size[a] *= 2.0
-        counts[a] = (counts[a] + 1) // 2 + 1
+        counts[a] = max(1, int(extent[a] // size[a]) + 1)
     return lo, size, counts
 
 

@@ -109,3 +109,39 @@ def test_in_place_row_permutation_equals_a_gather():
                 want = a[perm].copy()
                 _neighbors.permute_rows(a, perm, np.empty(n, dtype=np.uint8))
                 assert np.array_equal(a, want)
+
+
+def test_the_grid_coarsens_to_the_cell_cap_and_always_ends():
+    """A long periodic axis and a few particles spread over the others: the grid coarsens the
+    non-periodic axes until it fits the cap (or they are one cell each), and the pairs stay
+    those of brute force. The earlier halving rule, (c + 1) // 2 + 1, left 2 and 3 cells as
+    they were and never returned (a periodic pour's first batches hung in it)."""
+    import threading
+
+    rng = np.random.default_rng(1)
+    period = np.array([0.5, 0.0, 0.0])
+    box_lo = np.zeros(3)
+    cases = []
+    for spread in (0.03, 0.2, 3.0):  # y, z extents of 2-3 cells up to 300 cells
+        pos = np.column_stack([rng.uniform(0, 0.5, 6), rng.uniform(0, spread, (6, 2))])
+        cases.append(pos)
+    results = []
+
+    def grids():
+        for pos in cases:
+            results.append(_neighbors.make_grid(pos, box_lo, period, 0.01, 64))
+
+    worker = threading.Thread(target=grids, daemon=True)
+    worker.start()
+    worker.join(timeout=20.0)
+    assert not worker.is_alive(), "make_grid did not return"
+    for pos, (lo, size, counts) in zip(cases, results, strict=True):
+        assert counts[0] == int(0.5 // 0.01)  # the periodic axis keeps its cells
+        assert counts.prod() <= 64 or (counts[1], counts[2]) == (1, 1)
+        for a in (1, 2):  # every particle inside the grid
+            assert np.all(pos[:, a] >= lo[a]) and np.all(pos[:, a] < lo[a] + counts[a] * size[a])
+        rad = np.full(len(pos), 0.004)
+        _, spos, srad, start, nbr = _build(pos.copy(), rad, 1e-3, period, box_lo)
+        found = {(min(i, j), max(i, j)) for i in range(len(spos))
+                 for j in nbr[start[i]:start[i + 1]]}  # fmt: skip
+        assert found == _brute_pairs(spos, srad, 1e-3, period)
