@@ -381,6 +381,7 @@ class RunStore:
                     "status",
                     "attempts",
                     "host",
+                    "started",
                     "wall_time",
                     "error",
                 )

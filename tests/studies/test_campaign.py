@@ -293,3 +293,40 @@ def test_a_missed_confirmation_is_red_says_by_how_much_and_what_to_do(finished, 
     assert "mass_flow_tph 5 misses the limit 5.5 by 0.5" in page
     assert "shear_intensity 45 misses the limit 40 by 5" in page
     assert "Next: " in page
+
+
+def test_status_estimates_the_time_left_level_by_level():
+    """A multi-fidelity store half way: the design level's median times its points left, the
+    high level (none finished) at least its longest-running point's elapsed time per pending
+    point, and the total says it is a lower bound."""
+    import pandas as pd
+
+    from screwdoe.studies.commands.status import time_left
+
+    rows = [("design", "done", 10.0, 0.0), ("design", "done", 30.0, 0.0),
+            ("design", "done", 20.0, 0.0), ("design", "pending", None, None),
+            ("high", "running", None, 1000.0), ("high", "running", None, 1300.0),
+            ("high", "pending", None, None), ("high", "pending", None, None),
+            ("high", "pending", None, None)]  # fmt: skip
+    frame = pd.DataFrame(rows, columns=["role", "status", "wall_time", "started"])
+    lines = time_left(frame, now=1600.0)
+    assert lines[0] == ("design points: median 20.0 s per point (3 done); 1 left: about 20 s "
+                        "of simulation")  # fmt: skip
+    assert lines[1].startswith("high-fidelity points: none finished yet; the longest running "
+                               "has run 600 s, so at least 1800 s of simulation for the 3 "
+                               "pending")  # fmt: skip
+    assert lines[2] == "in all: at least 1820 s of simulation left (one worker)"
+    # once a high point finishes, its own median replaces the bound
+    frame.loc[4, ["status", "wall_time"]] = ["done", 900.0]
+    lines = time_left(frame, now=1600.0)
+    assert lines[1] == ("high-fidelity points: median 900.0 s per point (1 done); 4 left: "
+                        "about 3600 s of simulation")  # fmt: skip
+    assert lines[2] == "in all: about 3620 s of simulation left (one worker)"
+    assert time_left(frame.iloc[:0], now=0.0) == []
+    # a convergence ladder's levels cost more as they get finer: no estimate from the median
+    ladder = pd.DataFrame([("convergence", "done", 60.0, 0.0), ("convergence", "pending", None,
+                           None)], columns=frame.columns)  # fmt: skip
+    assert time_left(ladder, now=0.0) == [
+        "convergence points: 1 done, 1 left; each level is finer and costlier than the last: "
+        "no time is estimated"
+    ]
