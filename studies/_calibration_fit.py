@@ -549,7 +549,7 @@ class ConfirmationCheck:
                 parts.append(
                     f"{q} repeats to +- {sd:.3g} {QUANTITIES[q].unit} between packing seeds "
                     f"({self.table.loc[q, 'repeatability_dof']:d} degree(s) of freedom from the "
-                    "replicated design points), so the mean of {self.runs} confirmation "
+                    f"replicated design points), so the mean of {self.runs} confirmation "
                     f"run(s) scatters by +- {sd / math.sqrt(self.runs):.3g} against the band of "
                     f"+- {u:g}: about {needed} runs (confirmation_runs) would resolve it, or a "
                     "larger bulk test"

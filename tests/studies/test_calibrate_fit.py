@@ -207,6 +207,7 @@ def test_a_missed_confirmation_says_how_noisy_the_test_is_and_which_points_met_t
     text = check.text
     assert f"repeats to +- {expected:.3g} deg" in text and "3 degree(s) of freedom" in text
     assert f"about {int(np.ceil((2 * expected / 1.0) ** 2))} runs" in text
+    assert f"the mean of 2 confirmation run(s) scatters by +- {expected / np.sqrt(2):.3g}" in text
     assert "#3 (friction 0.7, rolling_friction 0.1" in text and "#4" not in text
     # a quiet test that misses gets no repeatability advice; no data, no design points
     quiet = confirm(solution, measured)
