@@ -15,12 +15,24 @@ sample is made the same way:
    lid's speed is set to ``-SERVO_SPEED`` times the relative stress error (clipped to +-1),
    until the stress has held within ``CONSOLIDATION_TOLERANCE`` for ``CONSOLIDATION_HOLD``;
 3. the lower half moves ``displacement`` (default 10 % of the box) at ``shear_velocity`` with
-   the servo on; the shear stress is the x force of the particles on the still upper half and
-   lid over the box's area, the normal stress as in step 2.
+   the servo on.
 
-The peak shear stress is the largest of the shear-stress curve smoothed over 5 % of the travel;
-the steady one its mean over the last third (standard error from 4 batch means). The two yield
-loci are straight lines fitted through (normal, peak) and (normal, steady) points
+What is measured. The shear and normal stresses are the traction the material carries across
+the shear plane: the force of the particle-particle contacts whose branch vectors cross the
+horizontal plane in the middle of the gap between the halves (:func:`contact_traction`), over
+the box's area. No part of the box crosses that plane, so the traction is the shear strength of
+the material itself. The walls' reaction (the x force on the still upper half and lid) is
+recorded beside it (``wall_shear_stress``, with the lid's ``lid_normal_stress``), but it is not
+the material's strength in a box ten particles wide: the top edge of the moving half's trailing
+wall ploughs through the particles just above the shear plane, and that force does not scale
+with the normal stress (measured: an x force of 1070, 1040 and 1080 Pa on that flange at 5, 10
+and 15 kPa, the whole of the apparent cohesion of the walls' locus; docs/validation.md). In a
+real box the edge acts on a strip one grain wide along a perimeter hundreds of grains long.
+
+The peak shear stress is the largest of the traction curve smoothed over 5 % of the travel
+(with the normal traction at the same point); the steady one its mean over the last third
+(standard error from 4 batch means), with the normal traction's mean over the same records. The
+two yield loci are straight lines fitted through (normal, peak) and (normal, steady) points
 (:func:`fit_yield_locus`).
 
 Shear rate. The seed's 0.001 m/s is quasi-static by a wide margin; seed 004 also found no
@@ -114,10 +126,13 @@ class ShearTest:
 
     target_normal_stress: float
     normal_stress: float
+    peak_normal_stress: float
     peak_shear_stress: float
     peak_displacement: float
     steady_shear_stress: float
     steady_shear_stress_stderr: float
+    wall_shear_stress: float
+    lid_normal_stress: float
     dilation: float
     sample_height: float
     consolidated_bulk_density: float
@@ -241,13 +256,67 @@ def direct_shear(material, normal_stresses=(3e3, 6e3, 9e3), *, scale: float = 1.
     normal = [t.normal_stress for t in tests]
     return ShearBoxResult(
         tests=tests,
-        peak=fit_yield_locus(normal, [t.peak_shear_stress for t in tests]),
+        peak=fit_yield_locus(
+            [t.peak_normal_stress for t in tests], [t.peak_shear_stress for t in tests]
+        ),  # fmt: skip
         steady=fit_yield_locus(normal, [t.steady_shear_stress for t in tests]),
         shear_velocity=float(shear_velocity),
         box_length=float(box_length),
         displacement=travel,
         run=_pour.run_record(runs[-1][1], tm, start, seed),
     )
+
+
+def contact_traction(sim, planes):
+    """Force of the particles below each horizontal plane on those above it, from the
+    particle-particle contacts whose branch vector crosses it: (len(planes), 3) float, N.
+
+    Read from the engine's state after a step: the Hertz force of each overlap and the Mindlin
+    spring kept in the contact history (the dashpots, which vanish in quasi-static shear, are
+    left out). Wall contacts are not counted: this is the traction the material itself carries
+    across the plane, whatever the box's walls, flanges and gap do.
+    """
+    pos, rad, mat = sim._pos, sim._rad, sim._mat
+    start, nbr, hist = sim._start, sim._nbr, sim._hist
+    out = np.zeros((len(planes), 3))
+    if nbr.size == 0:
+        return out
+    i = np.repeat(np.arange(pos.shape[0]), np.diff(start))
+    j = nbr.astype(np.int64)
+    zi, zj = pos[i, 2], pos[j, 2]
+    lo, hi = np.minimum(zi, zj), np.maximum(zi, zj)
+    cross = np.zeros(i.size, dtype=bool)
+    for z in planes:
+        cross |= (lo < z) & (hi >= z)
+    e = np.flatnonzero(cross)
+    i, j = i[e], j[e]
+    branch = pos[i] - pos[j]
+    dist = np.linalg.norm(branch, axis=1)
+    rsum = rad[i] + rad[j]
+    delta = rsum - dist
+    touch = delta > 0.0
+    e, i, j, branch, dist, delta = e[touch], i[touch], j[touch], branch[touch], dist[touch], \
+        delta[touch]  # fmt: skip
+    p = sim._prm[mat[i], mat[j]]
+    r_eff = rad[i] * rad[j] / (rad[i] + rad[j])
+    a = np.sqrt(r_eff * delta)
+    n = branch / dist[:, None]
+    force = (4.0 / 3.0 * p["e_star"] * a * delta)[:, None] * n
+    force -= (8.0 * p["g_star"] * a)[:, None] * hist[e, :3]
+    # on the particle above: i's force if i is the upper one, else j's (the opposite)
+    up = np.where(pos[i, 2] > pos[j, 2], 1.0, -1.0)[:, None] * force
+    zlo, zhi = np.minimum(pos[i, 2], pos[j, 2]), np.maximum(pos[i, 2], pos[j, 2])
+    for k, z in enumerate(planes):
+        m = (zlo < z) & (zhi >= z)
+        out[k] = up[m].sum(axis=0)
+    return out
+
+
+def _smoothed(x):
+    """``x`` averaged over 5 records (the ends kept as they are)."""
+    out = np.convolve(x, np.ones(5) / 5.0, mode="same")
+    out[:2], out[-2:] = x[:2], x[-2:]
+    return out
 
 
 def _box_meshes(half, z_shear, gap, z_top, flange):
@@ -260,7 +329,11 @@ def _box_meshes(half, z_shear, gap, z_top, flange):
 
 
 class _Servo:
-    """The lid's servo and the running sums of the stresses (a ``run`` callback)."""
+    """The lid's servo and the running sums of the stresses (a ``run`` callback).
+
+    ``plane`` (m, set for the shear) is the height of the shear plane: the traction of the
+    contacts crossing it (:func:`contact_traction`) is summed with the walls' reaction.
+    """
 
     def __init__(self, sim, lid, drive, area, target, weight_stress, speed, every):
         self.sim, self.lid, self.drive = sim, lid, drive
@@ -268,10 +341,12 @@ class _Servo:
         self.speed, self.every = speed, every
         self.lid_height = 0.0
         self.walls = ()
+        self.plane = None
         self.reset()
 
     def reset(self):
-        self.n, self.sigma, self.tau = 0, 0.0, 0.0
+        self.n, self.sigma, self.tau_wall = 0, 0.0, 0.0
+        self.traction = np.zeros(3)
 
     def __call__(self, sim):
         # the lid moved at the drive's speed over the last `every` steps
@@ -281,7 +356,9 @@ class _Servo:
         self.drive.speed = -self.speed * min(1.0, max(-1.0, error))
         self.n += 1
         self.sigma += sigma
-        self.tau += sum(sim.wall_force(w)[0] for w in self.walls) / self.area
+        self.tau_wall += sum(sim.wall_force(w)[0] for w in self.walls) / self.area
+        if self.plane is not None:
+            self.traction += contact_traction(sim, [self.plane])[0] / self.area
 
 
 def _shear_one(tm, material, sigma, velocity, length, travel, seed):
@@ -333,6 +410,7 @@ def _shear_one(tm, material, sigma, velocity, length, travel, seed):
     density = float(sim.masses.sum()) / (area * sample_height)
     # shear
     servo.walls = (upper, lid)
+    servo.plane = 0.5 * height + 0.5 * GAP_RADII * r  # the middle of the gap
     lower_drive.speed = float(velocity)
     rows = []
     step_travel = travel / _RECORDS
@@ -340,28 +418,31 @@ def _shear_one(tm, material, sigma, velocity, length, travel, seed):
         servo.reset()
         sim.run(step_travel / velocity, callback=servo, every=SERVO_EVERY)
         n = max(servo.n, 1)
-        rows.append(((i + 1) * step_travel, servo.tau / n, servo.sigma / n, servo.lid_height))
+        rows.append(((i + 1) * step_travel, servo.traction[0] / n, servo.traction[2] / n,
+                     servo.tau_wall / n, servo.sigma / n, servo.lid_height))  # fmt: skip
     lower_drive.speed = 0.0
     curve = pd.DataFrame(rows, columns=["displacement", "shear_stress", "normal_stress",
+                                        "wall_shear_stress", "lid_normal_stress",
                                         "lid_height"])  # fmt: skip
     tau = curve["shear_stress"].to_numpy()
-    smooth = np.convolve(tau, np.ones(5) / 5.0, mode="same")
-    smooth[:2], smooth[-2:] = tau[:2], tau[-2:]
-    k_peak = int(np.argmax(smooth))
-    tail = tau[-(_RECORDS // 3) :]
-    batches = np.array([b.mean() for b in np.array_split(tail, 4)])
-    normal = float(curve["normal_stress"].mean())
+    sig = curve["normal_stress"].to_numpy()
+    k_peak = int(np.argmax(_smoothed(tau)))
+    tail = slice(_RECORDS - _RECORDS // 3, None)
+    batches = np.array([b.mean() for b in np.array_split(tau[tail], 4)])
     test = ShearTest(
         target_normal_stress=float(sigma),
-        normal_stress=normal,
-        peak_shear_stress=float(smooth[k_peak]),
+        normal_stress=float(sig[tail].mean()),
+        peak_normal_stress=float(_smoothed(sig)[k_peak]),
+        peak_shear_stress=float(_smoothed(tau)[k_peak]),
         peak_displacement=float(curve["displacement"].iloc[k_peak]),
-        steady_shear_stress=float(tail.mean()),
+        steady_shear_stress=float(tau[tail].mean()),
         steady_shear_stress_stderr=float(batches.std(ddof=1) / math.sqrt(batches.size)),
+        wall_shear_stress=float(curve["wall_shear_stress"].to_numpy()[tail].mean()),
+        lid_normal_stress=float(curve["lid_normal_stress"].to_numpy()[tail].mean()),
         dilation=float(curve["lid_height"].iloc[-1] - sample_height),
         sample_height=sample_height,
         consolidated_bulk_density=density,
-        inertial_number=velocity / sample_height * d * math.sqrt(solid_density / normal),
+        inertial_number=velocity / sample_height * d * math.sqrt(solid_density / sigma),
         max_overlap_ratio=float(sim.max_overlap_ratio),
         n_particles=sim.n_particles,
         curve=curve,
