@@ -259,7 +259,11 @@ def direct_shear(material, normal_stresses=(3e3, 6e3, 9e3), *, scale: float = 1.
         peak=fit_yield_locus(
             [t.peak_normal_stress for t in tests], [t.peak_shear_stress for t in tests]
         ),  # fmt: skip
-        steady=fit_yield_locus(normal, [t.steady_shear_stress for t in tests]),
+        steady=fit_yield_locus(
+            normal,
+            [t.steady_shear_stress for t in tests],
+            [t.steady_shear_stress_stderr for t in tests],
+        ),  # fmt: skip
         shear_velocity=float(shear_velocity),
         box_length=float(box_length),
         displacement=travel,

@@ -10,7 +10,7 @@ import numpy as np
 
 @dataclass(frozen=True)
 class YieldLocus:
-    """A straight yield locus fitted by ordinary least squares.
+    """A straight yield locus fitted by least squares (:func:`fit_yield_locus`).
 
     Attributes
     ----------
@@ -18,11 +18,11 @@ class YieldLocus:
         phi, deg: ``atan`` of the slope.
     friction_angle_stderr_deg : float
         Standard error of phi, deg (the slope's, through d(atan b)/db = 1 / (1 + b^2)); NaN with
-        two points.
+        two points and no point errors.
     cohesion : float
         c, the intercept at sigma = 0, Pa.
     cohesion_stderr : float
-        Pa; NaN with two points.
+        Pa; NaN with two points and no point errors.
     slope : float
         tan(phi).
     r_squared : float
@@ -47,13 +47,22 @@ class YieldLocus:
         return asdict(self)
 
 
-def fit_yield_locus(normal_stress, shear_stress) -> YieldLocus:
-    """Fit ``tau = c + sigma tan(phi)`` to the points by ordinary least squares.
+def fit_yield_locus(normal_stress, shear_stress, shear_stress_stderr=None) -> YieldLocus:
+    """Fit ``tau = c + sigma tan(phi)`` to the points by least squares.
+
+    Without ``shear_stress_stderr``: ordinary least squares, the standard errors from the
+    residuals alone (NaN with two points). With it: weighted least squares (weights
+    1 / stderr^2), the covariance ``(X^T W X)^-1`` of the points' own errors scaled by the
+    reduced chi-square when the points scatter more than their errors say (the Birge ratio,
+    ``max(1, chi2 / (n - 2))``): three points leave one degree of freedom, and residuals that
+    happen to fall on a line do not make the intercept known better than its points.
 
     Parameters
     ----------
     normal_stress, shear_stress : (n,) float
         Pa, n >= 2, at least two distinct normal stresses.
+    shear_stress_stderr : (n,) float, optional
+        Standard error of each shear stress, Pa (finite, > 0).
 
     Returns
     -------
@@ -62,7 +71,8 @@ def fit_yield_locus(normal_stress, shear_stress) -> YieldLocus:
     Raises
     ------
     ValueError
-        Fewer than two points, unequal lengths, non-finite values, or one normal stress only.
+        Fewer than two points, unequal lengths, non-finite values, one normal stress only, or
+        a standard error that is not finite and > 0.
     """
     s = np.asarray(normal_stress, dtype=float).reshape(-1)
     t = np.asarray(shear_stress, dtype=float).reshape(-1)
@@ -75,13 +85,26 @@ def fit_yield_locus(normal_stress, shear_stress) -> YieldLocus:
     if np.ptp(s) == 0.0:
         raise ValueError(f"normal_stress must hold >= 2 distinct values, got {s.tolist()!r}")
     x = np.column_stack([np.ones_like(s), s])
-    beta, *_ = np.linalg.lstsq(x, t, rcond=None)
-    residual = t - x @ beta
     dof = s.size - 2
+    if shear_stress_stderr is None:
+        beta, *_ = np.linalg.lstsq(x, t, rcond=None)
+        residual = t - x @ beta
+        cov = float(residual @ residual) / dof * np.linalg.inv(x.T @ x) if dof > 0 else None
+    else:
+        e = np.asarray(shear_stress_stderr, dtype=float).reshape(-1)
+        if e.shape != s.shape or not np.all(np.isfinite(e) & (e > 0)):
+            raise ValueError(
+                f"shear_stress_stderr must hold one finite value > 0 per point, got {e.tolist()!r}"
+            )
+        w = 1.0 / e**2
+        inv = np.linalg.inv(x.T @ (w[:, None] * x))
+        beta = inv @ (x.T @ (w * t))
+        residual = t - x @ beta
+        chi2 = float(w @ residual**2)
+        cov = inv * (max(1.0, chi2 / dof) if dof > 0 else 1.0)
     total = float(((t - t.mean()) ** 2).sum())
     r2 = 1.0 - float(residual @ residual) / total if total > 0 else 1.0
-    if dof > 0:
-        cov = float(residual @ residual) / dof * np.linalg.inv(x.T @ x)
+    if cov is not None:
         se_c, se_b = (math.sqrt(max(v, 0.0)) for v in np.diag(cov))
     else:
         se_c = se_b = math.nan
