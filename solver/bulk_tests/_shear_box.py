@@ -14,8 +14,12 @@ sample is made the same way:
    weight of the upper half's material per area) with a servo: every ``SERVO_EVERY`` steps the
    lid's speed is set to ``-SERVO_SPEED`` times the relative stress error (clipped to +-1),
    until the stress has held within ``CONSOLIDATION_TOLERANCE`` for ``CONSOLIDATION_HOLD``;
-3. the lower half moves ``displacement`` (default 10 % of the box) at ``shear_velocity`` with
-   the servo on.
+3. the lower half moves ``displacement`` (default ``TRAVEL`` = 25 % of the box) at
+   ``shear_velocity`` with the servo on. A real box's 10 % travel is tens of grains; in a box
+   ten grains wide it is one, and the loose samples were still hardening at its end (the
+   library limestone's traction at 15 kPa rose from 6.3 to 8.7 kPa over the last third, seed
+   0). 25 %, the most the flanges allow, is 2.5 grains: at 10 and 15 kPa the traction then
+   levels off after about 15 % and fluctuates by some 15 %; at 5 kPa it still rises.
 
 What is measured. The shear and normal stresses are the traction the material carries across
 the shear plane: the force of the particle-particle contacts whose branch vectors cross the
@@ -26,8 +30,9 @@ recorded beside it (``wall_shear_stress``, with the lid's ``lid_normal_stress``)
 the material's strength in a box ten particles wide: the top edge of the moving half's trailing
 wall ploughs through the particles just above the shear plane, and that force does not scale
 with the normal stress (measured: an x force of 1070, 1040 and 1080 Pa on that flange at 5, 10
-and 15 kPa, the whole of the apparent cohesion of the walls' locus; docs/validation.md). In a
-real box the edge acts on a strip one grain wide along a perimeter hundreds of grains long.
+and 15 kPa at 10 % travel, three quarters of the walls' locus's 1440 Pa intercept;
+docs/validation.md). In a real box the edge acts on a strip one grain wide along a perimeter
+hundreds of grains long.
 
 The peak shear stress is the largest of the traction curve smoothed over 5 % of the travel
 (with the normal traction at the same point); the steady one its mean over the last third
@@ -67,6 +72,8 @@ from ._yield_locus import YieldLocus, fit_yield_locus
 BOX_LENGTH = 0.06
 SHEAR_VELOCITY = 0.001
 
+#: Default travel of the lower half, a fraction of the box (module docstring).
+TRAVEL = 0.25
 #: Each half of the sample, in largest particle diameters (ASTM D3080: a sample >= 6 d tall).
 HALF_HEIGHT_DIAMETERS = 3.0
 #: Vertical gap between the two halves' flanks, in particle radii (narrow enough that no sphere
@@ -100,13 +107,20 @@ class ShearTest:
     target_normal_stress : float
         Pa.
     normal_stress : float
-        Mean normal stress on the shear plane while shearing, Pa.
-    peak_shear_stress : float
-        Pa.
+        Normal contact traction on the shear plane, mean over the last third of the travel, Pa
+        (module docstring).
+    peak_normal_stress, peak_shear_stress : float
+        Normal and shear contact traction at the peak of the smoothed shear curve, Pa.
     peak_displacement : float
         Travel at the peak, m.
     steady_shear_stress, steady_shear_stress_stderr : float
-        Mean over the last third of the travel and its standard error, Pa.
+        Shear contact traction: mean over the last third of the travel and its standard error,
+        Pa.
+    wall_shear_stress : float
+        The walls' reaction over the same records: x force on the upper half and the lid over
+        the box's area, Pa (not the material's strength: module docstring).
+    lid_normal_stress : float
+        The servo's normal stress (lid plus the upper half's weight), mean over the travel, Pa.
     dilation : float
         Rise of the lid over the travel, m (negative: the sample compacted).
     sample_height : float
@@ -114,12 +128,14 @@ class ShearTest:
     consolidated_bulk_density : float
         Sample mass over box area times sample height, kg/m3.
     inertial_number : float
-        ``shear_velocity / sample_height * d * sqrt(rho_s / normal_stress)`` (module docstring).
+        ``shear_velocity / sample_height * d * sqrt(rho_s / lid_normal_stress)`` (module
+        docstring).
     max_overlap_ratio : float
         Largest overlap / radius at the last step.
     n_particles : int
     curve : pandas.DataFrame
-        ``displacement`` (m), ``shear_stress``, ``normal_stress`` (Pa), ``lid_height`` (m).
+        ``displacement`` (m); ``shear_stress``, ``normal_stress`` (the contact traction),
+        ``wall_shear_stress``, ``lid_normal_stress`` (Pa); ``lid_height`` (m).
     wall_time : float
         s.
     """
@@ -218,7 +234,7 @@ def direct_shear(material, normal_stresses=(3e3, 6e3, 9e3), *, scale: float = 1.
     box_length : float
         Side of the square box, m (>= 10 largest particle diameters).
     displacement : float, optional
-        Travel of the lower half, m (default 10 % of the box; > 0 and <= 25 % of it).
+        Travel of the lower half, m (default ``TRAVEL`` of the box; > 0 and <= 25 % of it).
     seed : int
         Seed of the fill (the same for every normal stress).
 
@@ -244,7 +260,7 @@ def direct_shear(material, normal_stresses=(3e3, 6e3, 9e3), *, scale: float = 1.
         raise ValueError(
             f"box_length must be >= 10 particle diameters ({10 * d:.4g} m), got {box_length!r}"
         )
-    travel = 0.1 * box_length if displacement is None else float(displacement)
+    travel = TRAVEL * box_length if displacement is None else float(displacement)
     if not (math.isfinite(travel) and 0 < travel <= 0.25 * box_length):
         raise ValueError(
             f"displacement must be in (0, {0.25 * box_length:.4g}] m (25 % of the box), got "
@@ -433,6 +449,7 @@ def _shear_one(tm, material, sigma, velocity, length, travel, seed):
     k_peak = int(np.argmax(_smoothed(tau)))
     tail = slice(_RECORDS - _RECORDS // 3, None)
     batches = np.array([b.mean() for b in np.array_split(tau[tail], 4)])
+    lid_sigma = float(curve["lid_normal_stress"].mean())
     test = ShearTest(
         target_normal_stress=float(sigma),
         normal_stress=float(sig[tail].mean()),
@@ -442,11 +459,11 @@ def _shear_one(tm, material, sigma, velocity, length, travel, seed):
         steady_shear_stress=float(tau[tail].mean()),
         steady_shear_stress_stderr=float(batches.std(ddof=1) / math.sqrt(batches.size)),
         wall_shear_stress=float(curve["wall_shear_stress"].to_numpy()[tail].mean()),
-        lid_normal_stress=float(curve["lid_normal_stress"].to_numpy()[tail].mean()),
+        lid_normal_stress=lid_sigma,
         dilation=float(curve["lid_height"].iloc[-1] - sample_height),
         sample_height=sample_height,
         consolidated_bulk_density=density,
-        inertial_number=velocity / sample_height * d * math.sqrt(solid_density / sigma),
+        inertial_number=velocity / sample_height * d * math.sqrt(solid_density / lid_sigma),
         max_overlap_ratio=float(sim.max_overlap_ratio),
         n_particles=sim.n_particles,
         curve=curve,
