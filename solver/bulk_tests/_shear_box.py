@@ -311,6 +311,9 @@ def contact_traction(sim, planes):
     e = np.flatnonzero(cross)
     i, j = i[e], j[e]
     branch = pos[i] - pos[j]
+    period = sim._period  # minimum image along periodic axes (0: not periodic)
+    wrap = period > 0
+    branch[:, wrap] -= period[wrap] * np.round(branch[:, wrap] / period[wrap])
     dist = np.linalg.norm(branch, axis=1)
     rsum = rad[i] + rad[j]
     delta = rsum - dist
