@@ -1,10 +1,12 @@
 """The direct shear box (solver.bulk_tests._shear_box) against Mohr-Coulomb and the particle-level
 trends; slow tests: ``NUMBA_NUM_THREADS=1 python -m pytest -m slow -s
-tests/solver/test_bulk_shear_box.py`` (about 15 min on one thread).
+tests/solver/test_bulk_shear_box.py`` (about 40 min on one free core).
 
 The library limestone (6 mm spheres, 10 across seed 004's 60 mm box) at quick's modulus in
-seed 002's screw (6.5e7 Pa), sheared 6 mm at 0.01 m/s: I <= 1e-3 at 5 kPa and below it at
-10-15 kPa (the module docstring's quasi-static bound, checked on each result).
+seed 002's screw (6.5e7 Pa), sheared 15 mm (the module's default, 25 % of the box) at 0.01 m/s:
+I <= 1e-3 at 5 kPa and below it at 10-15 kPa (the module docstring's quasi-static bound,
+checked on each result). The stresses are the contact traction across the mid-gap plane (the
+module docstring says why not the walls' reaction).
 
 Frictionless spheres: a random pack of frictionless spheres still has a macroscopic friction,
 mu* = 0.10 +- 0.01 (phi ~ 5.7 deg), and no dilatancy (P.-E. Peyneau and J.-N. Roux, "Frictionless
@@ -22,8 +24,9 @@ import numpy as np
 import pytest
 
 from screwdoe.solver import materials
-from screwdoe.solver.bulk_tests import ShearBoxResult, direct_shear
+from screwdoe.solver.bulk_tests import ShearBoxResult, direct_shear, fit_yield_locus
 from screwdoe.solver.bulk_tests._box import LEVER, Drive, quads, rectangle, translating_mesh
+from screwdoe.solver.bulk_tests._shear_box import contact_traction
 
 QUICK_YOUNGS_MODULUS = 6.5e7
 STRESSES = (5e3, 10e3, 15e3)
@@ -44,14 +47,17 @@ def shear(**replace) -> ShearBoxResult:
     finally:
         numba.set_num_threads(old)
     st, pk = res.steady, res.peak
+    frame = res.to_frame()
+    walls = fit_yield_locus(frame["lid_normal_stress"], frame["wall_shear_stress"])
     print(f"\n{replace or 'limestone'}: steady phi {st.friction_angle_deg:.1f} +- "
           f"{st.friction_angle_stderr_deg:.1f} deg, c {st.cohesion:.0f} +- {st.cohesion_stderr:.0f}"
           f" Pa (R2 {st.r_squared:.3f}); peak phi {pk.friction_angle_deg:.1f} deg, c "
-          f"{pk.cohesion:.0f} Pa; {res.run.wall_time:.0f} s")  # fmt: skip
-    print(res.to_frame()[["target_normal_stress", "normal_stress", "peak_shear_stress",
-                          "steady_shear_stress", "steady_shear_stress_stderr", "dilation",
-                          "consolidated_bulk_density", "inertial_number",
-                          "max_overlap_ratio"]].to_string())  # fmt: skip
+          f"{pk.cohesion:.0f} Pa; walls' locus phi {walls.friction_angle_deg:.1f} deg, c "
+          f"{walls.cohesion:.0f} Pa; {res.run.wall_time:.0f} s")  # fmt: skip
+    print(frame[["target_normal_stress", "normal_stress", "lid_normal_stress", "peak_shear_stress",
+                 "steady_shear_stress", "steady_shear_stress_stderr", "wall_shear_stress",
+                 "dilation", "consolidated_bulk_density", "inertial_number",
+                 "max_overlap_ratio"]].to_string())  # fmt: skip
     return res
 
 
@@ -89,6 +95,54 @@ def test_bad_shear_box_arguments_are_refused(change, message):
         direct_shear(materials.get("limestone-powder"), **kwargs)
 
 
+@pytest.mark.filterwarnings("ignore:largest overlap")  # the fill's drop; the bed rests after
+def test_contact_traction_carries_the_weight_of_a_tilted_bed():
+    """At rest, the contacts crossing a horizontal plane hold the material above it: their
+    force is minus its weight, the x part too once gravity is tilted 10 deg (the Mindlin springs
+    carry it), with no wall above the plane to share it."""
+    from screwdoe.solver import Box, Interaction, Material, Simulation
+
+    m = Material("m", density=2500.0, youngs_modulus=1e7, poisson_ratio=0.3)
+    r, side = 1e-3, 8e-3
+    sim = Simulation([m], {("m", "m"): Interaction(0.3, 0.5, rolling_friction=0.3)},
+                     periodic={"x": (0.0, side), "y": (0.0, side)})  # fmt: skip
+    sim.add_plane((0, 0, 0), (0, 0, 1), "m")
+    sim.fill(Box((0, 0, r), (side, side, 24 * r)), r, "m", count=90, seed=1)
+    sim.run(0.3)
+    tilt = math.radians(10.0)
+    sim.gravity = np.array([9.81 * math.sin(tilt), 0.0, -9.81 * math.cos(tilt)])
+    sim.run(0.1)
+    planes = [3.0 * r, 4.5 * r]
+    seen = []
+    sim.run(0.05, callback=lambda s: seen.append(contact_traction(s, planes)), every=10)
+    force = np.mean(seen, axis=0)
+    z = sim.positions[:, 2]
+    for k, plane in enumerate(planes):
+        weight = sim.masses[z > plane].sum() * sim.gravity
+        assert np.allclose(force[k], -weight, atol=0.02 * np.linalg.norm(weight))
+    assert abs(force[0][0]) > 0.15 * abs(force[0][2])  # the tangential part is there
+
+
+def test_weighted_locus_matches_statsmodels_wls():
+    """With the points' errors: statsmodels' WLS, its covariance scaled by max(1, chi2/dof)."""
+    import statsmodels.api as sm
+
+    rng = np.random.default_rng(5)
+    sigma = np.array([4e3, 7e3, 10e3, 13e3, 16e3])
+    err = np.array([100.0, 150.0, 200.0, 250.0, 300.0])
+    for noise in (1.0, 0.2):  # scattered as the errors say; much less (chi2 / dof < 1)
+        tau = 200.0 + 0.55 * sigma + noise * err * rng.normal(size=sigma.size)
+        loc = fit_yield_locus(sigma, tau, err)
+        ref = sm.WLS(tau, sm.add_constant(sigma), weights=1.0 / err**2).fit()
+        birge = max(1.0, ref.scale)
+        assert loc.cohesion == pytest.approx(ref.params[0], rel=1e-9)
+        assert loc.slope == pytest.approx(ref.params[1], rel=1e-9)
+        assert loc.cohesion_stderr == pytest.approx(ref.bse[0] * math.sqrt(birge / ref.scale),
+                                                    rel=1e-9)  # fmt: skip
+    with pytest.raises(ValueError, match="shear_stress_stderr must hold one finite value > 0"):
+        fit_yield_locus(sigma, tau, np.zeros(5))
+
+
 @pytest.fixture(scope="module")
 def limestone():
     return shear()
@@ -112,13 +166,14 @@ def assert_no_cohesion(res: ShearBoxResult):
     assert abs(loc.cohesion) < max(3 * loc.cohesion_stderr, 0.05 * largest)
 
 
-#: Measured with this box (6 mm spheres, 10 across): an intercept of 1465 +- 486 Pa for the
-#: limestone and 356 +- 111 Pa for frictionless spheres at 5-15 kPa, and steady angles 24.9 +-
-#: 2.1 (limestone), 23.9 +- 0.3 (friction 0.2), 38.5 +- 7.2 deg (rolling friction 0.05): an
-#: apparent cohesion and no resolved trend. Suspected: forces at the halves' gap and flanges
-#: that do not scale with the normal stress, and a box only 10 diameters wide (see the report).
+#: Measured at 6187926 (seed 0, the stresses as the contact traction on the shear plane, 15 mm
+#: travel): friction 0.2 gives 22.8 +- 1.7 deg against the limestone's 26.8 +- 1.5, a
+#: difference of 4.0 deg against the 4.5 this asks (1.8 combined standard errors): the trend
+#: is there, not resolved with three normal stresses in a box ten grains wide. Before, with the
+#: walls' reaction and 6 mm travel: 23.9 +- 0.3 against 24.9 +- 2.1, and rolling friction 0.05
+#: gave 38.5 +- 7.2 deg (see docs/validation.md).
 KNOWN_BIAS = pytest.mark.xfail(
-    reason="the box shows an apparent cohesion and does not resolve the friction trends yet",
+    reason="the box does not resolve the friction trends at 2 standard errors yet",
     strict=False,
 )
 
@@ -137,9 +192,18 @@ def test_limestone_follows_a_mohr_coulomb_locus(limestone):
 
 
 @pytest.mark.slow
-@KNOWN_BIAS
 def test_limestone_locus_has_no_cohesion(limestone):
+    """Measured at 6187926: 767 +- 286 Pa at a largest shear stress of 8.0 kPa (within 3 standard
+    errors, 2.7 of them; the walls' reaction gave 1440 +- 470 Pa at 6 mm travel)."""
     assert_no_cohesion(limestone)
+
+
+@pytest.mark.slow
+def test_the_walls_take_more_than_the_shear_plane(limestone):
+    """The moving half's trailing edge pushes the grains above the shear plane directly: the
+    walls' reaction exceeds the traction across the plane at every normal stress (measured at
+    6187926: by 710, 1250 and 2550 Pa at 5, 10 and 15 kPa)."""
+    assert all(t.wall_shear_stress > t.steady_shear_stress for t in limestone.tests)
 
 
 @pytest.mark.slow
