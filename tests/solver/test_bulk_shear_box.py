@@ -209,7 +209,8 @@ def test_the_walls_take_more_than_the_shear_plane(limestone):
 @pytest.mark.slow
 def test_frictionless_spheres_shear_at_a_low_friction_angle(limestone):
     """Frictionless particles and walls: phi near Peyneau & Roux's 5.7 deg, far below the
-    frictional limestone's. Measured 7.2 +- 0.6 deg against the limestone's 24.9 +- 2.1."""
+    frictional limestone's. Measured 7.2 +- 0.6 deg against the limestone's 24.9 +- 2.1 with the
+    walls' reaction and 6 mm travel; not yet remeasured with the contact traction and 15 mm."""
     res = shear(friction=0.0, rolling_friction=0.0, wall_friction=0.0, wall_rolling_friction=0.0)
     assert_mohr_coulomb(res)
     assert res.steady.friction_angle_deg < 12.0
