@@ -574,13 +574,14 @@ class ConfirmationCheck:
 def repeatability(data: pd.DataFrame, parameters: list[str], quantity: str) -> tuple:
     """(standard deviation, degrees of freedom) of ``quantity`` between runs at the same
     parameters, pooled over the replicated points of ``data`` ((NaN, 0) without replicates)."""
+    from screwdoe.surrogate._anova import pure_error
+
     done = data[data["status"] == "done"] if "status" in data else data
-    squares, dof = 0.0, 0
-    for _, group in done.groupby(parameters):
-        values = group[quantity].dropna().to_numpy(dtype=float)
-        if len(values) > 1:
-            squares += float(((values - values.mean()) ** 2).sum())
-            dof += len(values) - 1
+    done = done[done[quantity].notna()]
+    if not len(done):
+        return math.nan, 0
+    squares, dof = pure_error(done[quantity].to_numpy(dtype=float),
+                              done[parameters].to_numpy(dtype=float))  # fmt: skip
     return (math.sqrt(squares / dof) if dof else math.nan), dof
 
 

@@ -74,7 +74,8 @@ def time_left(frame, now: float) -> list[str]:
     for role in roles:
         name = ROLE_NAMES.get(role, f"{role} points")
         rows = frame[frame["role"] == role]
-        left = int(rows["status"].isin(["pending", "running"]).sum())
+        counts = _counts(frame, role)
+        left = counts.pending + counts.running
         done = rows[(rows["status"] == "done") & rows["wall_time"].notna()]
         if not left and not len(done):
             continue
@@ -91,7 +92,7 @@ def time_left(frame, now: float) -> list[str]:
             total += per_point * left
             continue
         running = rows[(rows["status"] == "running") & rows["started"].notna()]
-        pending = int((rows["status"] == "pending").sum())
+        pending = counts.pending
         if len(running):
             elapsed = float(now - running["started"].min())
             lines.append(f"{name}: none finished yet; the longest running has run {elapsed:.0f} "
