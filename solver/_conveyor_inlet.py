@@ -40,9 +40,10 @@ LEDGE_MARGIN = 0.1
 def default_ledge(conveyor, parcel_diameter: float) -> float:
     """Ledge width, m, that keeps every side wall ``LEDGE_PARCELS`` parcel diameters (plus
     ``LEDGE_MARGIN``) from the flight rim: ``max(0, (1 + margin) n d - clearance)`` for a tube
-    (0 for a U-trough, whose sides are its walls). Parcels smaller than the clearance pass
-    through the gap and need none."""
-    if conveyor.housing != "tube" or parcel_diameter < conveyor.clearance:
+    (0 for a U-trough, whose sides are its walls). Only parcels below ``clearance / ((1 +
+    margin) n)`` need none: a parcel that fits the clearance alone can still be wedged at the
+    opening's edge by a second one (a 9 mm parcel at a 10 mm clearance did, 45 % overlap)."""
+    if conveyor.housing != "tube":
         return 0.0
     width = (1.0 + LEDGE_MARGIN) * LEDGE_PARCELS * parcel_diameter
     return max(0.0, width - conveyor.clearance)

@@ -59,7 +59,11 @@ def test_default_ledge_keeps_walls_a_parcel_clear_of_the_rim():
     assert gap_at_wall == pytest.approx(
         (1 + _conveyor_inlet.LEDGE_MARGIN) * _conveyor_inlet.LEDGE_PARCELS * d
     )
-    assert _conveyor_inlet.default_ledge(conveyor, 0.8 * conveyor.clearance) == 0.0
+    # a parcel that fits the clearance alone still gets a ledge: two side by side do not fit
+    assert _conveyor_inlet.default_ledge(conveyor, 0.8 * conveyor.clearance) == pytest.approx(
+        (2.2 * 0.8 - 1.0) * conveyor.clearance
+    )
+    assert _conveyor_inlet.default_ledge(conveyor, 0.45 * conveyor.clearance) == 0.0
     assert _conveyor_inlet.default_ledge(_conveyor(housing="u-trough"), d) == 0.0
 
 
