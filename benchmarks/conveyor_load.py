@@ -3,8 +3,10 @@
 The case is the seed 004 centre point -- D 77.5 mm, d 27.5 mm, pitch 82.5 mm, clearance 6 mm,
 1 m long, alumina abrasive, 200 rpm, full mode with the hopper inlet kept full -- at ``fine``
 resolution (``--fidelity``). The start state (the fill and ``--warm-revolutions`` turning
-revolutions) is built once and saved as a pickle under ``--state-dir``, keyed by the case and
-the solver's source digest, so that runs at 1 and 2 threads start from the same state. From it
+revolutions) is built once and saved as a pickle under ``--state-dir``, keyed by the case, so
+that runs at 1 and 2 threads, and before and after a change of the engine, start from the same
+state (``--rebuild-state`` makes it anew; the output names the solver digest it was built with
+and the current one). From it
 the benchmark runs ``--chunks`` feed chunks as ``simulate_conveyor`` does (eight per
 revolution: top up the inlet and the hopper, then step with the sampling callback), after one
 untimed chunk that loads the kernels and lays out the buffers for the thread count.
@@ -77,16 +79,19 @@ def new_run(fidelity: str, seed: int):
     )  # fmt: skip
 
 
-def start_state(fidelity: str, seed: int, warm_revolutions: int, state_dir: Path):
-    """The run after its fill and ``warm_revolutions`` turning revolutions, from the pickle of an
-    earlier call with the same case and solver sources, else built (and saved)."""
+def start_state(
+    fidelity: str, seed: int, warm_revolutions: int, state_dir: Path, *, rebuild: bool = False
+):
+    """The run after its fill and ``warm_revolutions`` turning revolutions: from the pickle of an
+    earlier call with the same case (so that code changes are timed from one state), else built
+    and saved. Returns (run, path, build seconds, solver digest of the state's build)."""
     from screwdoe.solver._kernel_cache import kernel_source_digest
 
-    key = f"seed004-centre-{fidelity}-seed{seed}-warm{warm_revolutions}-{kernel_source_digest()}"
-    path = state_dir / f"{key}.pickle"
-    if path.exists():
+    path = state_dir / f"seed004-centre-{fidelity}-seed{seed}-warm{warm_revolutions}.pickle"
+    if path.exists() and not rebuild:
         with path.open("rb") as f:
-            return pickle.load(f), path, 0.0
+            saved = pickle.load(f)
+        return saved["run"], path, 0.0, saved["solver_digest"]
     t0 = time.perf_counter()
     run = new_run(fidelity, seed)
     with warnings.catch_warnings():
@@ -102,9 +107,10 @@ def start_state(fidelity: str, seed: int, warm_revolutions: int, state_dir: Path
     state_dir.mkdir(parents=True, exist_ok=True)
     tmp = path.with_suffix(".tmp")
     with tmp.open("wb") as f:
-        pickle.dump(run, f, protocol=pickle.HIGHEST_PROTOCOL)
+        pickle.dump({"run": run, "solver_digest": kernel_source_digest()}, f,
+                    protocol=pickle.HIGHEST_PROTOCOL)  # fmt: skip
     tmp.replace(path)
-    return run, path, seconds
+    return run, path, seconds, kernel_source_digest()
 
 
 class PhaseClock:
@@ -304,25 +310,40 @@ def step_phases(run, repeats: int, stepping_seconds_per_step: float) -> dict:
     n_chunks = bounds.shape[0] - 1
     disp2 = np.zeros(n_chunks)
     outlet = np.zeros(n_chunks, dtype=np.int64)
+    extra = sim._range_extra
+    inv_mass, inv_inertia, frc, trq, xref = (
+        sim._inv_mass, sim._inv_inertia, sim._frc, sim._trq, sim._xref
+    )  # fmt: skip
+    out_kind, out_data, surfaces = sim._out_kind, sim._out_data, sim._surfaces.data()
+
+    def all_forces():
+        forces(prm, state, nbl, walls, ms, tri, hits, fields, wh, bufs, bounds, period, dt,
+               g_mag, extra, cap)  # fmt: skip
+
+    def pairs_alone():
+        pairs(prm, state, nbl, bufs, bounds, period, dt, g_mag, extra, cap)
+
+    def planes_alone():
+        planes(prm, walls, state, wh, bufs, bounds, dt, g_mag, cap)
+
+    def meshes_alone():
+        meshes(prm, walls, ms, tri, hits, fields, state, wh, bufs, bounds, dt, g_mag, cap)
+
+    def integration():
+        _step.finish_and_drift(state, inv_mass, inv_inertia, frc, trq, xref, bufs, bounds,
+                               period, g, dt, True, out_kind, out_data, surfaces, disp2,
+                               outlet)  # fmt: skip
+
+    def mesh_motion():
+        advance_meshes(walls, ms, 0, dt)
+
     out = {
-        "all contact forces": _per_call_ms(
-            lambda: forces(prm, state, nbl, walls, ms, tri, hits, fields, wh, bufs, bounds,
-                           period, dt, g_mag, sim._range_extra, cap), repeats),  # fmt: skip
-        "particle pairs alone": _per_call_ms(
-            lambda: pairs(prm, state, nbl, bufs, bounds, period, dt, g_mag,
-                          sim._range_extra, cap), repeats),  # fmt: skip
-        "plane walls alone": _per_call_ms(
-            lambda: planes(prm, walls, state, wh, bufs, bounds, dt, g_mag,
-                           cap), repeats),  # fmt: skip
-        "mesh walls alone": _per_call_ms(
-            lambda: meshes(prm, walls, ms, tri, hits, fields, state, wh,
-                           bufs, bounds, dt, g_mag, cap), repeats),  # fmt: skip
-        "integration": _per_call_ms(
-            lambda: _step.finish_and_drift(
-                state, sim._inv_mass, sim._inv_inertia, sim._frc, sim._trq, sim._xref, bufs,
-                bounds, period, g, dt, True, sim._out_kind, sim._out_data, sim._surfaces.data(),
-                disp2, outlet), repeats),  # fmt: skip
-        "mesh motion": _per_call_ms(lambda: advance_meshes(walls, ms, 0, dt), repeats),
+        "all contact forces": _per_call_ms(all_forces, repeats),
+        "particle pairs alone": _per_call_ms(pairs_alone, repeats),
+        "plane walls alone": _per_call_ms(planes_alone, repeats),
+        "mesh walls alone": _per_call_ms(meshes_alone, repeats),
+        "integration": _per_call_ms(integration, repeats),
+        "mesh motion": _per_call_ms(mesh_motion, repeats),
     }
     parts = out["all contact forces"] + out["integration"] + out["mesh motion"]
     out["stepping loop, measured"] = 1e3 * stepping_seconds_per_step
@@ -360,6 +381,7 @@ def main(argv=None) -> int:
     parser.add_argument("--repeats", type=int, default=30, help="calls per step phase (30)")
     parser.add_argument("--state-dir", type=Path, default=Path("benchmarks/.state"),
                         help="where start states are kept (benchmarks/.state)")  # fmt: skip
+    parser.add_argument("--rebuild-state", action="store_true", help="build the start anew")
     parser.add_argument("--bed", action="store_true", help="also the dense bed, same process")
     parser.add_argument("--bed-settle", type=int, default=20000, help="bed's untimed steps")
     args = parser.parse_args(argv)
@@ -368,10 +390,13 @@ def main(argv=None) -> int:
             parser.error(f"--{name.replace('_', '-')} must be >= 1, got {getattr(args, name)}")
     import numba
 
+    from screwdoe.solver._kernel_cache import kernel_source_digest
+
     numba.set_num_threads(args.threads)
-    run, path, build_seconds = start_state(
-        args.fidelity, args.seed, args.warm_revolutions, args.state_dir
-    )
+    run, path, build_seconds, digest = start_state(
+        args.fidelity, args.seed, args.warm_revolutions, args.state_dir,
+        rebuild=args.rebuild_state,
+    )  # fmt: skip
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         chunk_time = run.steps_per_chunk * run.dt
@@ -386,6 +411,8 @@ def main(argv=None) -> int:
         "steps_per_chunk": run.steps_per_chunk,
         "start_state": str(path),
         "start_state_build_seconds": build_seconds,
+        "start_state_solver_digest": digest,
+        "solver_digest": kernel_source_digest(),
         "load_average": float(Path("/proc/loadavg").read_text().split()[0]),
         **timed,
     }
