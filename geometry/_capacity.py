@@ -46,11 +46,9 @@ def inclination_factor(inclination_deg: float) -> float:
         If the inclination is not finite, negative, or above 20 deg (outside the table; pass an
         explicit factor to `theoretical_capacity` for steeper conveyors).
     """
-    angle = _validate.finite("inclination_deg", inclination_deg)
+    angle = _validate.non_negative("inclination_deg", inclination_deg)
     table = np.asarray(INCLINATION_FACTOR_TABLE)
     top = float(table[-1, 0])
-    if angle < 0.0:
-        raise ValueError(f"inclination_deg must be >= 0, got {angle:g}")
     if angle > top:
         raise ValueError(
             f"inclination_deg must be <= {top:g} for the tabulated inclination factor, got "

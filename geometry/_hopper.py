@@ -27,7 +27,7 @@ from dataclasses import asdict, dataclass
 import numpy as np
 import trimesh
 
-from screwdoe._validation import finite, positive
+from screwdoe._validation import non_negative, positive
 from screwdoe.geometry import _config, _mesh
 
 #: Region code of the hopper wall triangles in ``mesh.face_attributes["region"]``.
@@ -72,15 +72,9 @@ class Hopper:
             object.__setattr__(self, "length", positive("hopper length", self.length))
         if self.width is not None:
             object.__setattr__(self, "width", positive("hopper width", self.width))
-        start = finite("hopper start", self.start)
-        if start < 0.0:
-            raise ValueError(f"hopper start must be >= 0 m, got {start:g}")
-        object.__setattr__(self, "start", start)
+        object.__setattr__(self, "start", non_negative("hopper start", self.start, unit="m"))
         if self.ledge is not None:
-            ledge = finite("hopper ledge", self.ledge)
-            if ledge < 0.0:
-                raise ValueError(f"hopper ledge must be >= 0 m, got {ledge:g}")
-            object.__setattr__(self, "ledge", ledge)
+            object.__setattr__(self, "ledge", non_negative("hopper ledge", self.ledge, unit="m"))
 
     def to_dict(self) -> dict:
         """The fields as a plain dict."""
