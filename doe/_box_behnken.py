@@ -7,9 +7,11 @@ from collections.abc import Sequence
 
 import numpy as np
 
+import screwdoe._validation as _validate
+
 from ._design import Design, generated_design
 from ._factor import Factor, as_factors
-from ._two_level import check_count, yates
+from ._two_level import yates
 
 # Factor groups of Box & Behnken's (1960) designs for 6 and 7 factors (0-based): a balanced
 # incomplete block design of triples, each run as a 2**3 factorial (48 and 56 edge runs).
@@ -74,7 +76,7 @@ def box_behnken(
     """
     factors = as_factors(factors, minimum=3, field="factors of a Box-Behnken design")
     k = len(factors)
-    check_count(replicates, "replicates", 1)
+    _validate.positive_int("replicates", replicates)
     if blocks:
         if k not in _BLOCKS:
             raise ValueError(f"blocks need 4 or 5 factors in a Box-Behnken design, got {k}")
@@ -85,7 +87,7 @@ def box_behnken(
     if center is None:
         n_center = max(1, _DEFAULT_CENTER.get(k, 6) // len(block_groups))
     else:
-        n_center = check_count(center, "center", 0)
+        n_center = _validate.positive_int("center", center, minimum=0)
     one_pts, one_types, one_blocks = [], [], []
     for b, groups in enumerate(block_groups):
         for group in groups:

@@ -9,12 +9,13 @@ from typing import Literal, get_args
 
 import numpy as np
 
+import screwdoe._validation as _validate
+
 from ._aliases import defining_relation, parse_generators, signed_word_text, word_order, word_str
 from ._coding_map import CodingMap
 from ._design import Design, _check_choice, generated_design
 from ._factor import Factor, as_factors
 from ._fractional import fraction_points
-from ._two_level import check_count
 
 AlphaRule = Literal["rotatable", "orthogonal", "spherical", "face"]
 ALPHA_RULES: tuple[str, ...] = get_args(AlphaRule)
@@ -84,9 +85,7 @@ def axial_distance(
         n = f + 2 * k + n_center_cube + n_center_axial
         return math.sqrt((math.sqrt(f * n) - f) / 2.0)
     value = _number(alpha, f"alpha must be one of {', '.join(ALPHA_RULES)} or a number")
-    if not math.isfinite(value) or value <= 0:
-        raise ValueError(f"alpha must be a finite number > 0, got {alpha!r}")
-    return value
+    return _validate.positive("alpha", value)
 
 
 def axial_points(k: int, a: float) -> np.ndarray:
@@ -222,21 +221,21 @@ def central_composite(
     _check_choice(placement, PLACEMENTS, "placement")
     if order is not None:
         _check_choice(order, ORDERS, "order")
-    check_count(replicates, "replicates", 1)
+    _validate.positive_int("replicates", replicates)
     if isinstance(center, tuple | list):
         if len(center) != 2:
             raise ValueError(f"center must be an int or (cube, axial), got {center!r}")
-        n_c = check_count(center[0], "center[0] (cube)", 0)
-        n_a = check_count(center[1], "center[1] (axial)", 0)
+        n_c = _validate.positive_int("center[0] (cube)", center[0], minimum=0)
+        n_a = _validate.positive_int("center[1] (axial)", center[1], minimum=0)
         center_pair = True
     else:
-        n_c = check_count(center, "center", 0)
+        n_c = _validate.positive_int("center", center, minimum=0)
         n_a = 0
         center_pair = False
     if isinstance(blocks, bool):
         n_blocks = 2 if blocks else 1
     else:
-        n_blocks = check_count(blocks, "blocks", 1)
+        n_blocks = _validate.positive_int("blocks", blocks)
     blocked = n_blocks > 1
     n_cube_blocks = max(1, n_blocks - 1)
     if blocked and 2 ** int(round(math.log2(n_cube_blocks))) != n_cube_blocks:
@@ -267,8 +266,7 @@ def central_composite(
                 f"factorial_level needs placement 'inscribed', got placement {placement!r}"
             )
         level = _number(factorial_level, "factorial_level must be in (0, 1]")
-        if not (0.0 < level <= 1.0):
-            raise ValueError(f"factorial_level must be in (0, 1], got {factorial_level!r}")
+        level = _validate.in_range("factorial_level", level, 0.0, 1.0, open_low=True)
         if a <= 1.0:
             raise ValueError(f"factorial_level needs alpha > 1, got alpha {a:g}")
         coding = CodingMap((1.0, a), (level, 1.0))

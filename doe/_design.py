@@ -12,6 +12,8 @@ from typing import Literal, get_args
 import numpy as np
 import pandas as pd
 
+import screwdoe._validation as _validate
+
 from . import _quality
 from ._aliases import LETTERS, AliasTable, alias_table, parse_signed_word, word_order
 from ._coding_map import CodingMap
@@ -693,8 +695,7 @@ class Design:
         next_block = int(self._block.max()) + 1
         ptype_cube = self._point_type == "factorial"
         if kind == "replicate":
-            if isinstance(replicates, bool) or not isinstance(replicates, int) or replicates < 1:
-                raise ValueError(f"replicates must be an integer >= 1, got {replicates!r}")
+            replicates = _validate.positive_int("replicates", replicates)
             new_pts = np.vstack([self._coded] * replicates)
             new_type = np.concatenate([self._point_type] * replicates)
             span = next_block - int(self._block.min())
@@ -716,8 +717,7 @@ class Design:
             if kind == "axial":
                 if "axial" in set(self._point_type.tolist()):
                     raise ValueError("augment 'axial' needs a design without axial runs")
-                if isinstance(center, bool) or not isinstance(center, int) or center < 0:
-                    raise ValueError(f"center must be an integer >= 0, got {center!r}")
+                center = _validate.positive_int("center", center, minimum=0)
                 if not self._coding.is_identity:
                     raise ValueError("augment 'axial' needs a design in factor coding")
                 from ._central_composite import axial_distance, axial_points

@@ -6,9 +6,10 @@ from collections.abc import Sequence
 
 import numpy as np
 
+import screwdoe._validation as _validate
+
 from ._design import Design, generated_design, with_center_runs
 from ._factor import Factor, as_factors
-from ._two_level import check_count
 
 
 def full_factorial(
@@ -57,9 +58,9 @@ def full_factorial(
         if len(counts) != k:
             raise ValueError(f"levels must give one count per factor ({k}), got {len(counts)}")
     for i, c in enumerate(counts):
-        check_count(c, f"levels[{i}]" if len(set(counts)) > 1 else "levels", 2)
-    check_count(center, "center", 0)
-    check_count(replicates, "replicates", 1)
+        _validate.positive_int(f"levels[{i}]" if len(set(counts)) > 1 else "levels", c, minimum=2)
+    _validate.positive_int("center", center, minimum=0)
+    _validate.positive_int("replicates", replicates)
     grids = [np.linspace(-1.0, 1.0, c) for c in counts]
     index = np.indices(counts[::-1]).reshape(k, -1)[::-1].T  # first factor fastest
     cube = np.column_stack([grids[j][index[:, j]] for j in range(k)])

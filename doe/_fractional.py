@@ -8,6 +8,8 @@ from collections.abc import Sequence
 
 import numpy as np
 
+import screwdoe._validation as _validate
+
 from ._aliases import (
     Generator,
     defining_relation,
@@ -19,7 +21,7 @@ from ._aliases import (
 from ._config import FRACTIONAL_SEARCH_LIMIT, MAX_GENERATORS
 from ._design import Design, generated_design, with_center_runs
 from ._factor import Factor, as_factors
-from ._two_level import check_count, yates
+from ._two_level import yates
 
 # Largest number of factors a regular resolution-V fraction with 2**m runs can hold (known
 # maxima for 16, 32, 64 and 128 runs); used to refuse impossible requests without a search.
@@ -173,12 +175,12 @@ def fractional_factorial(
     """
     factors = as_factors(factors, minimum=2)
     k = len(factors)
-    check_count(center, "center", 0)
-    check_count(replicates, "replicates", 1)
+    _validate.positive_int("center", center, minimum=0)
+    _validate.positive_int("replicates", replicates)
     if resolution is not None:
-        check_count(resolution, "resolution", 3)
+        _validate.positive_int("resolution", resolution, minimum=3)
     if runs is not None:
-        check_count(runs, "runs", 4)
+        _validate.positive_int("runs", runs, minimum=4)
         m = int(round(math.log2(runs)))
         if 2**m != runs:
             raise ValueError(f"runs must be a power of two, got {runs}")

@@ -10,10 +10,11 @@ import numpy as np
 from scipy.spatial.distance import pdist, squareform
 from scipy.stats import qmc
 
+import screwdoe._validation as _validate
+
 from ._config import LHS_CANDIDATES, LHS_PHI_P, LHS_SWAPS_PER_RUN
 from ._design import Design, _check_choice, run_order_for
 from ._factor import Factor, as_factors
-from ._two_level import check_count
 
 # scipy >= 1.15 takes the generator as `rng`; older versions as `seed`.
 _QMC_RNG_KW = (
@@ -110,7 +111,7 @@ def latin_hypercube(
     """
     factors = as_factors(factors)
     k = len(factors)
-    n = check_count(n, "n", 2)
+    n = _validate.positive_int("n", n, minimum=2)
     if criterion is not None:
         _check_choice(criterion, CRITERIA, "criterion")
     rng = np.random.default_rng(seed)

@@ -7,9 +7,10 @@ from collections.abc import Mapping, Sequence
 
 import numpy as np
 
+import screwdoe._validation as _validate
+
 from ._design import Design, generated_design
 from ._factor import Factor, as_factors
-from ._two_level import check_count
 
 
 def one_factor_at_a_time(
@@ -68,7 +69,7 @@ def one_factor_at_a_time(
         if not sweeps:
             raise ValueError("levels must name at least one factor to sweep, got none")
     else:
-        count = check_count(levels, "levels", 2)
+        count = _validate.positive_int("levels", levels, minimum=2)
         sweeps = {f.name: list(np.linspace(f.low, f.high, count)) for f in factors}
     rows = [[base[n] for n in names]]
     types = ["baseline"]

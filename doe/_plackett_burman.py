@@ -8,11 +8,12 @@ from collections.abc import Sequence
 import numpy as np
 from scipy.linalg import hadamard
 
+import screwdoe._validation as _validate
+
 from ._aliases import LETTERS, Generator, defining_relation, signed_word_text
 from ._config import MAX_GENERATORS
 from ._design import Design, generated_design
 from ._factor import Factor, as_factors
-from ._two_level import check_count
 
 
 def _is_prime(n: int) -> bool:
@@ -82,7 +83,7 @@ def plackett_burman(
         while not supported_runs(n):
             n += 4
     else:
-        n = check_count(runs, "runs", 4)
+        n = _validate.positive_int("runs", runs, minimum=4)
         if n <= k:
             raise ValueError(f"runs must be > the number of factors ({k}), got {n}")
         if not supported_runs(n):

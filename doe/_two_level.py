@@ -1,15 +1,8 @@
-"""Small helpers shared by the generators: argument checks and two-level factorials."""
+"""Two-level full factorials shared by the generators."""
 
 from __future__ import annotations
 
 import numpy as np
-
-
-def check_count(value, field: str, minimum: int) -> int:
-    """An integer >= minimum, else ValueError naming the field and value."""
-    if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < minimum:
-        raise ValueError(f"{field} must be an integer >= {minimum}, got {value!r}")
-    return int(value)
 
 
 def yates(m: int) -> np.ndarray:

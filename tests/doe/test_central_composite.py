@@ -202,12 +202,18 @@ def test_replicates_repeat_whole_design():
     "kwargs,words",
     [
         ({"alpha": "rotatible"}, ["alpha", "'rotatible'"]),
-        ({"alpha": -1.0}, ["alpha", "-1.0"]),
+        ({"alpha": -1.0}, ["alpha", "> 0", "got -1"]),
         ({"placement": "outside"}, ["placement", "'outside'"]),
         ({"generators": ["F=ABCDE"]}, ["generators[0]", "'F'"]),
         ({"generators": ["E=ABCQ"]}, ["generators[0]", "'Q'"]),
-        ({"placement": "inscribed", "factorial_level": 0.0}, ["factorial_level", "0.0"]),
-        ({"placement": "inscribed", "factorial_level": 1.5}, ["factorial_level", "1.5"]),
+        (
+            {"placement": "inscribed", "factorial_level": 0.0},
+            ["factorial_level", "(0, 1]", "got 0"],
+        ),
+        (
+            {"placement": "inscribed", "factorial_level": 1.5},
+            ["factorial_level", "(0, 1]", "got 1.5"],
+        ),
         ({"factorial_level": 0.5}, ["factorial_level", "circumscribed"]),
         ({"placement": "faced"}, ["alpha", "faced", "rotatable"]),
         ({"center": -1}, ["center", "-1"]),
