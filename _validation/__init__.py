@@ -79,6 +79,15 @@ def restitution(name: str, value) -> float:
     return in_range(name, value, 0.0, 1.0, open_low=True)
 
 
+def probability(name: str, value) -> float:
+    """`value` as a float; ValueError unless strictly inside (0, 1).
+
+    For confidence levels and significance levels (alpha), where 0 and 1 give no interval or
+    no test.
+    """
+    return in_range(name, value, 0.0, 1.0, open_low=True, open_high=True)
+
+
 def positive_int(name: str, value, *, minimum: int = 1) -> int:
     """`value` as an int; ValueError unless it is an integer >= `minimum` (bools are rejected)."""
     if isinstance(value, bool) or not isinstance(value, numbers.Integral):

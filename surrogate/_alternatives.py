@@ -18,6 +18,8 @@ import numpy as np
 import pandas as pd
 from scipy import stats
 
+import screwdoe._validation as _validate
+
 from ._coding import FactorCoding
 from ._response_surface import (
     INTERVALS,
@@ -113,8 +115,8 @@ class _Surrogate:
             raise ValueError(
                 f"interval must be None, 'confidence' or 'prediction', got {interval!r}"
             )
-        if interval is not None and not 0.0 < level < 1.0:
-            raise ValueError(f"level must be in (0, 1), got {level}")
+        if interval is not None:
+            _validate.probability("level", level)
 
 
 class GaussianProcess(_Surrogate):
@@ -321,8 +323,7 @@ class RadialBasis(_Surrogate):
 
         if blocks is not None:
             raise ValueError(f"RadialBasis blocks must be None, got {blocks!r}")
-        if not self.smoothing >= 0:
-            raise ValueError(f"smoothing must be >= 0, got {self.smoothing}")
+        _validate.non_negative("smoothing", self.smoothing)
         natural, y = self._prepare(data, response, factors)
         kwargs = {"kernel": self.kernel, "smoothing": self.smoothing}
         if self.epsilon is not None:

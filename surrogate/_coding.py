@@ -2,11 +2,12 @@
 
 from __future__ import annotations
 
-import math
 from collections.abc import Sequence
 from dataclasses import asdict, dataclass
 
 import numpy as np
+
+import screwdoe._validation as _validate
 
 
 @dataclass(frozen=True)
@@ -34,9 +35,7 @@ class FactorCoding:
 
     def __post_init__(self):
         for field in ("centre", "half_range", "low", "high"):
-            value = getattr(self, field)
-            if not math.isfinite(value):
-                raise ValueError(f"factor {self.name} {field} must be finite, got {value}")
+            _validate.finite(f"factor {self.name} {field}", getattr(self, field))
         if not self.half_range > 0:
             raise ValueError(f"factor {self.name} high must be > low ({self.low}), got {self.high}")
 

@@ -20,6 +20,8 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
+import screwdoe._validation as _validate
+
 __all__ = ["confirm", "Confirmation"]
 
 _COLUMNS = [
@@ -140,8 +142,7 @@ def confirm(opt, run: Callable[[dict], Mapping[str, float]]) -> Confirmation:
             raise ValueError(
                 f"simulated {response} must be a number, got {simulated[response]!r}"
             ) from None
-        if not math.isfinite(sim):
-            raise ValueError(f"simulated {response} must be finite, got {sim!r}")
+        sim = _validate.finite(f"simulated {response}", sim)
         pred = float(predictions.loc[response, "mean"])
         lower = float(predictions.loc[response, "lower"])
         upper = float(predictions.loc[response, "upper"])

@@ -30,6 +30,8 @@ import numpy as np
 import pandas as pd
 from scipy import optimize, stats
 
+import screwdoe._validation as _validate
+
 from ._plots import PlotResult, _figure, _save
 from ._results import _plain
 
@@ -315,8 +317,7 @@ def assess_convergence(
     n = len(h)
     mean = _as_vector("mean", mean, n)
     stderr = _as_vector("stderr", stderr, n)
-    if not 0.0 < level < 1.0:
-        raise ValueError(f"level must be in (0, 1), got {level}")
+    level = _validate.probability("level", level)
     if np.any(h <= 0):
         raise ValueError(f"h must be > 0 (parcel sizes in m), got {h.tolist()}")
     if np.any(stderr < 0):
@@ -331,8 +332,7 @@ def assess_convergence(
                 f"assumed_order must be None with {n} levels (the order is observed from "
                 f"three or more), got {assumed_order}"
             )
-        if not (math.isfinite(assumed_order) and assumed_order > 0):
-            raise ValueError(f"assumed_order must be > 0, got {assumed_order}")
+        assumed_order = _validate.positive("assumed_order", assumed_order)
     order_idx = np.argsort(h, kind="stable")
     h, mean, stderr = h[order_idx], mean[order_idx], stderr[order_idx]
     if np.any(np.diff(h) <= 0):

@@ -24,30 +24,27 @@ mean, and D = 0 as soon as any d_i = 0.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Mapping
 from dataclasses import asdict, dataclass
 
 import numpy as np
 
+import screwdoe._validation as _validate
+
 __all__ = ["Goal", "Maximize", "Minimize", "Target", "InRange", "composite_desirability"]
 
 
 def _finite(name: str, value: float) -> float:
+    """`value` through float() (so numeric strings pass), then the shared finite rule."""
     try:
         value = float(value)
     except (TypeError, ValueError):
         raise ValueError(f"{name} must be a finite number, got {value!r}") from None
-    if not math.isfinite(value):
-        raise ValueError(f"{name} must be finite, got {value!r}")
-    return value
+    return _validate.finite(name, value)
 
 
 def _positive(name: str, value: float) -> float:
-    value = _finite(name, value)
-    if value <= 0.0:
-        raise ValueError(f"{name} must be > 0, got {value!r}")
-    return value
+    return _validate.positive(name, _finite(name, value))
 
 
 class Goal:

@@ -44,6 +44,8 @@ import numpy as np
 import pandas as pd
 from scipy import linalg, stats
 
+import screwdoe._validation as _validate
+
 from ._coding import FactorCoding
 from ._response_surface import (
     INTERVALS,
@@ -810,8 +812,7 @@ class MultiFidelity:
         mean, var = self._fit.mean_cov(low, coded, full=False)
         if interval is None:
             return Prediction(mean=mean)
-        if not 0.0 < level < 1.0:
-            raise ValueError(f"level must be in (0, 1), got {level}")
+        level = _validate.probability("level", level)
         if interval == "prediction":
             var = var + self._fit.s2
         std = np.sqrt(np.clip(var, 0.0, None))
@@ -838,8 +839,7 @@ class MultiFidelity:
         """rho with its interval (Student-t on the OLS residual df for the constant and linear
         deltas; normal for the GP)."""
         self._check_fitted()
-        if not 0.0 < level < 1.0:
-            raise ValueError(f"level must be in (0, 1), got {level}")
+        level = _validate.probability("level", level)
         q = self._fit.quantile(level)
         return Estimate(
             name="rho",
@@ -919,8 +919,7 @@ class MultiFidelity:
             `ResponseSurface`; otherwise NaN and the sign of the estimate); ``signs_agree``.
         """
         self._check_fitted()
-        if not 0.0 < level < 1.0:
-            raise ValueError(f"level must be in (0, 1), got {level}")
+        level = _validate.probability("level", level)
         k = len(self.factor_names_)
         rows = []
         for j, name in enumerate(self.factor_names_):
@@ -1106,8 +1105,7 @@ def select_high_points(
         raise ValueError(f"low must have one value per candidate ({N}), got {y.shape[0]}")
     if not (np.all(np.isfinite(X)) and np.all(np.isfinite(y))):
         raise ValueError("coded and low must be finite, got NaN or inf")
-    if not isinstance(n_starts, (int, np.integer)) or n_starts < 1:
-        raise ValueError(f"n_starts must be an integer >= 1, got {n_starts!r}")
+    n_starts = _validate.positive_int("n_starts", n_starts)
     if delta not in OLS_SLOPES:
         raise ValueError(f"delta must be one of {tuple(OLS_SLOPES)}, got {delta!r}")
     need = min_high_points(delta, k)

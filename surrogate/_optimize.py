@@ -27,6 +27,8 @@ from typing import Literal
 import numpy as np
 import pandas as pd
 
+import screwdoe._validation as _validate
+
 from ._desirability import Goal, Maximize, Minimize, Target, composite_desirability
 
 __all__ = ["optimize", "Optimum", "Candidate", "LinearConstraint", "InfeasibleGoalsWarning"]
@@ -107,17 +109,11 @@ class LinearConstraint:
             )
         coefs = {}
         for name, value in self.coefficients.items():
-            value = float(value)
-            if not math.isfinite(value):
-                raise ValueError(f"constraint coefficient of {name} must be finite, got {value}")
-            coefs[str(name)] = value
+            coefs[str(name)] = _validate.finite(f"constraint coefficient of {name}", float(value))
         object.__setattr__(self, "coefficients", coefs)
         if self.op not in ("<=", ">="):
             raise ValueError(f"constraint op must be '<=' or '>=', got {self.op!r}")
-        rhs = float(self.rhs)
-        if not math.isfinite(rhs):
-            raise ValueError(f"constraint rhs must be finite, got {self.rhs!r}")
-        object.__setattr__(self, "rhs", rhs)
+        object.__setattr__(self, "rhs", _validate.finite("constraint rhs", float(self.rhs)))
 
     def slack(self, natural: Mapping[str, float]) -> float:
         """rhs - lhs for "<=" (lhs - rhs for ">="): >= 0 when the constraint holds."""
@@ -256,9 +252,7 @@ class _Problem:
         for name, value in (fixed or {}).items():
             if name not in index:
                 raise ValueError(f"fixed factor must be one of {self.names}, got {name!r}")
-            value = float(value)
-            if not math.isfinite(value):
-                raise ValueError(f"fixed {name} must be finite, got {value!r}")
+            value = _validate.finite(f"fixed {name}", float(value))
             coding = self.codings[index[name]]
             self.fixed_natural[name] = value
             self.fixed_coded[name] = float(coding.code(value))
@@ -1025,24 +1019,21 @@ def optimize(
     missing = [name for name in goals if name not in models]
     if missing:
         raise ValueError(f"models must include every response with a goal, missing {missing}")
-    if axial is not None and not (math.isfinite(float(axial)) and float(axial) > 0):
-        raise ValueError(f"axial must be a finite number > 0, got {axial!r}")
+    if axial is not None:
+        _validate.positive("axial", float(axial))
     if bound is None:
         if axial is not None:
             bound = float(axial)
         else:
             bound = _fitted_extent(models, goals, factors) or 1.0
-    bound = float(bound)
-    if not (math.isfinite(bound) and bound > 0):
-        raise ValueError(f"bound must be a finite number > 0, got {bound!r}")
+    bound = _validate.positive("bound", float(bound))
     if isinstance(factors, (str, bytes)) or not isinstance(factors, Sequence) or not factors:
         raise ValueError(f"factors must be a non-empty sequence, got {factors!r}")
     if int(n_starts) != n_starts or n_starts < 1:
         raise ValueError(f"n_starts must be an integer >= 1, got {n_starts!r}")
     if int(top) != top or top < 1:
         raise ValueError(f"top must be an integer >= 1, got {top!r}")
-    if not 0.0 < float(level) < 1.0:
-        raise ValueError(f"level must be in (0, 1), got {level!r}")
+    _validate.probability("level", float(level))
 
     problem = _Problem(
         models, goals, factors, region, bound, fixed, _normalise_constraints(constraints)

@@ -18,6 +18,8 @@ import numpy as np
 import pandas as pd
 from scipy import stats
 
+import screwdoe._validation as _validate
+
 
 @dataclass(frozen=True, eq=False)
 class PlotResult:
@@ -164,8 +166,7 @@ def _effects(rs) -> pd.DataFrame:
 
 
 def _critical_t(rs, alpha: float) -> float:
-    if not 0.0 < alpha < 1.0:
-        raise ValueError(f"alpha must be in (0, 1), got {alpha}")
+    alpha = _validate.probability("alpha", alpha)
     return float(stats.t.ppf(1.0 - alpha / 2.0, rs.df_resid_))
 
 
@@ -467,8 +468,7 @@ def _grid(rs, x: str, y: str, hold, n: int):
             raise ValueError(f"plot factors must be among {names}, got {f!r}")
     if x == y:
         raise ValueError(f"x and y must be different factors, got {x!r} twice")
-    if n < 2:
-        raise ValueError(f"n must be >= 2, got {n}")
+    n = _validate.positive_int("n", n, minimum=2)
     ix, iy = names.index(x), names.index(y)
     gx = np.linspace(rs.data_min_[ix], rs.data_max_[ix], n)
     gy = np.linspace(rs.data_min_[iy], rs.data_max_[iy], n)

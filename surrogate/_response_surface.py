@@ -11,6 +11,8 @@ import numpy as np
 import pandas as pd
 from scipy import optimize, stats
 
+import screwdoe._validation as _validate
+
 from . import _anova, _config
 from ._coding import FactorCoding
 from ._results import (
@@ -604,8 +606,7 @@ class ResponseSurface:
         back = self.transform_.inverse
         if interval is None:
             return Prediction(mean=back(mean))
-        if not 0.0 < level < 1.0:
-            raise ValueError(f"level must be in (0, 1), got {level}")
+        level = _validate.probability("level", level)
         var_mean = np.einsum("ij,jk,ik->i", rows, self.xtx_inv_, rows) * self.s_**2
         var = var_mean + (self.s_**2 if interval == "prediction" else 0.0)
         std = np.sqrt(np.clip(var, 0.0, None))
@@ -649,8 +650,7 @@ class ResponseSurface:
             A new, fitted surface with the remaining terms (this one is unchanged).
         """
         self._check_fitted()
-        if not 0.0 < alpha < 1.0:
-            raise ValueError(f"alpha must be in (0, 1), got {alpha}")
+        alpha = _validate.probability("alpha", alpha)
         current = self
         while len(current.terms_exponents_) > 1:
             table = current.coefficients()
@@ -740,8 +740,7 @@ class ResponseSurface:
         values, vectors = values[order], vectors[:, order]
         if threshold is None:
             threshold = _config.RIDGE_THRESHOLD_FRACTION * float(np.max(np.abs(values)))
-        if threshold < 0:
-            raise ValueError(f"threshold must be >= 0, got {threshold}")
+        threshold = _validate.non_negative("threshold", threshold)
         big = np.abs(values) > threshold
         if not big.all():
             nature = "ridge"

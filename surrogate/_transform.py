@@ -21,6 +21,8 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import optimize, stats
 
+import screwdoe._validation as _validate
+
 TRANSFORMS = ("none", "log", "boxcox")
 
 # Box-Cox search range and rounding: Minitab's rounded lambda (nearest 0.5) within [-2, 2], the
@@ -178,9 +180,7 @@ def fit_transform(
         return ResponseTransform("log", 0.0)
     optimal, ci = _boxcox_lambda(y, X)
     if fixed_lambda is not None:
-        lam = float(fixed_lambda)
-        if not math.isfinite(lam):
-            raise ValueError(f"boxcox_lambda must be finite, got {fixed_lambda!r}")
+        lam = _validate.finite("boxcox_lambda", float(fixed_lambda))
     else:
         lam = float(np.clip(round(optimal / LAMBDA_STEP) * LAMBDA_STEP, *LAMBDA_RANGE))
     return ResponseTransform("boxcox", lam + 0.0, optimal, ci)

@@ -28,6 +28,8 @@ from dataclasses import dataclass
 
 import pandas as pd
 
+import screwdoe._validation as _validate
+
 __all__ = [
     "Check",
     "ModelVerdict",
@@ -182,9 +184,7 @@ def model_verdict(rs, alpha: float = 0.05) -> ModelVerdict:
     ValueError
         When alpha is not in (0, 1) or the surface is not fitted.
     """
-    if not 0.0 < float(alpha) < 1.0:
-        raise ValueError(f"alpha must be in (0, 1), got {alpha!r}")
-    alpha = float(alpha)
+    alpha = _validate.probability("alpha", float(alpha))
     rs._check_fitted()
     anova = rs.anova()
     summary = rs.summary()

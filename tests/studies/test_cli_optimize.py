@@ -161,7 +161,7 @@ def test_bad_files_and_options_exit_2(model_dir, tmp_path, capsys):
         (["--fixed", "speed=200"], "fixed factor must be one of"),
         (["--fixed", "speed_rpm"], "--fixed must be FACTOR=VALUE"),
         (["--constraint", "speed_rpm < 3"], "--constraint must contain <= or >="),
-        (["--bound", "-1"], "bound must be a finite number > 0"),
+        (["--bound", "-1"], "bound must be > 0, got -1"),
     ):
         status, _, err = _run(_args(model_dir, *extra), capsys)
         assert status == 2 and message in err and err.count("\n") == 1

@@ -99,7 +99,7 @@ def test_end_to_end_confirmation_at_the_optimum():
 def test_run_must_return_every_predicted_response():
     with pytest.raises(ValueError, match=r"missing \['shear_intensity'\]"):
         confirm(_table4_optimum(), lambda s: {"mass_flow": 5.3})
-    with pytest.raises(ValueError, match="simulated mass_flow must be finite"):
+    with pytest.raises(ValueError, match="simulated mass_flow must be a finite number"):
         confirm(_table4_optimum(), lambda s: {"mass_flow": float("nan"), "shear_intensity": 1.0})
     with pytest.raises(ValueError, match="run must return a mapping"):
         confirm(_table4_optimum(), lambda s: [5.3, 14.0])

@@ -95,7 +95,7 @@ def test_r_vignette_centre_point_desirability():
         (lambda: Maximize(0.0, 1.0, weight=0.0), "Maximize weight must be > 0"),
         (lambda: Target(0.0, 1.0, 2.0, weight_high=-1.0), "Target weight_high must be > 0"),
         (lambda: InRange(0.0, 1.0, importance=0.0), "InRange importance must be > 0"),
-        (lambda: Maximize(float("nan"), 1.0), "Maximize low must be finite"),
+        (lambda: Maximize(float("nan"), 1.0), "Maximize low must be a finite number"),
     ],
 )
 def test_invalid_goals_are_rejected_with_field_rule_and_value(make, message):

@@ -436,7 +436,7 @@ def test_plot_writes_an_image_with_one_panel_per_factor_and_row(tmp_path):
     ("kwargs", "message"),
     [
         ({"region": "ball"}, "region must be one of"),
-        ({"bound": 0.0}, "bound must be a finite number > 0"),
+        ({"bound": 0.0}, "bound must be > 0, got 0"),
         ({"fixed": {"speed": 1.0}}, "fixed factor must be one of"),
         ({"fixed": {"speed_rpm": 400.0}}, "fixed speed_rpm must lie inside the cube region"),
         ({"constraints": [({"flow": 1.0}, "<=", 1.0)]}, "constraint factors must be among"),

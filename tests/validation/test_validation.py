@@ -75,3 +75,11 @@ def test_restitution_is_open_at_zero_and_closed_at_one():
     assert _validate.restitution("e", 1) == 1.0
     with pytest.raises(ValueError, match=r"^e must be in \(0, 1\], got 0$"):
         _validate.restitution("e", 0.0)
+
+
+@pytest.mark.parametrize("value", [0.0, 1.0, -0.5, 1.5, float("nan"), True])
+def test_probability_is_open_at_both_ends(value):
+    assert _validate.probability("level", 0.95) == 0.95
+    assert _validate.probability("level", np.float64(0.05)) == 0.05
+    with pytest.raises(ValueError, match=r"^level must (be in \(0, 1\)|be a finite number), got "):
+        _validate.probability("level", value)
