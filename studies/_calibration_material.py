@@ -18,6 +18,7 @@ import subprocess
 import time
 from pathlib import Path
 
+import screwdoe._validation as _validate
 from screwdoe.studies._calibration_tests import QUANTITIES
 
 _BARE_KEY = re.compile(r"^[A-Za-z0-9_-]+$")
@@ -52,9 +53,7 @@ def toml_value(value) -> str:
     if isinstance(value, int):
         return str(value)
     if isinstance(value, float):
-        if not math.isfinite(value):
-            raise ValueError(f"material file values must be finite, got {value!r}")
-        return repr(value)
+        return repr(_validate.finite("material file values", value))
     if isinstance(value, str):
         return json.dumps(value, ensure_ascii=True)
     if isinstance(value, list | tuple):

@@ -9,8 +9,9 @@ from __future__ import annotations
 
 import hashlib
 import json
-import math
 from collections.abc import Mapping
+
+import screwdoe._validation as _validate
 
 
 def canonical_json(value) -> str:
@@ -37,8 +38,7 @@ def _normalise(value):
     if hasattr(value, "item") and not isinstance(value, (str, bytes)):
         value = value.item()  # numpy scalar
     if isinstance(value, float):
-        if not math.isfinite(value):
-            raise ValueError(f"point inputs must be finite, got {value!r}")
+        _validate.finite("point inputs", value)
     if value is None or isinstance(value, (bool, int, float, str)):
         return value
     raise ValueError(f"point inputs must be JSON values, got {type(value).__name__}")

@@ -20,6 +20,7 @@ from concurrent.futures import as_completed as _futures_as_completed
 from dataclasses import dataclass
 from multiprocessing import get_context
 
+import screwdoe._validation as _validate
 from screwdoe.studies._progress import PointProgress
 from screwdoe.studies._store import RunStore
 
@@ -104,12 +105,9 @@ class LocalPool:
 
     def __init__(self, workers: int | None = None, threads_per_worker: int | None = None):
         cores = os.cpu_count() or 1
-        workers = cores if workers is None else workers
-        if workers < 1:
-            raise ValueError(f"workers must be >= 1, got {workers}")
+        workers = _validate.positive_int("workers", cores if workers is None else workers)
         threads = 1 if threads_per_worker is None else threads_per_worker
-        if threads < 1:
-            raise ValueError(f"threads_per_worker must be >= 1, got {threads}")
+        threads = _validate.positive_int("threads_per_worker", threads)
         self.workers, self.threads_per_worker = workers, threads
         self._pool = ProcessPoolExecutor(
             max_workers=workers,

@@ -6,8 +6,9 @@ happens here, once, and nowhere else.
 
 from __future__ import annotations
 
-import math
 import re
+
+import screwdoe._validation as _validate
 
 # units per metre; dividing by these keeps decimal inputs exact ("700mm" -> 0.7, not 0.70...01)
 _UNITS_PER_METRE = {"m": 1.0, "mm": 1e3, "cm": 1e2, "um": 1e6}
@@ -55,9 +56,7 @@ def parse_length(text: str, *, field: str, require_unit: bool = False) -> float:
         raise ValueError(
             f"{field} must carry a length unit ({number}mm or {number}m), got {text!r}"
         )
-    value = float(number)
-    if not math.isfinite(value):
-        raise ValueError(f"{field} must be finite, got {text!r}")
+    value = _validate.finite(field, float(number))
     return value / units_per_metre(unit or "m", field=f"{field} unit")
 
 
@@ -67,6 +66,4 @@ def parse_number(text: str, *, field: str) -> float:
         value = float(text)
     except (TypeError, ValueError):
         raise ValueError(f"{field} must be a number, got {text!r}") from None
-    if not math.isfinite(value):
-        raise ValueError(f"{field} must be finite, got {text!r}")
-    return value
+    return _validate.finite(field, value)

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import screwdoe._validation as _validate
+
 
 def make_pool(workers: int | None, scheduler: str | None):
     """A `DaskPool` on ``scheduler`` or a `LocalPool` of ``workers`` processes.
@@ -13,8 +15,8 @@ def make_pool(workers: int | None, scheduler: str | None):
     """
     from screwdoe.studies._runner import DaskPool, LocalPool
 
-    if workers is not None and workers < 1:
-        raise ValueError(f"--workers must be >= 1, got {workers}")
+    if workers is not None:
+        _validate.positive_int("--workers", workers)
     if scheduler is not None and not scheduler.startswith(("tcp://", "tls://")):
         raise ValueError(f"--scheduler must be an address like tcp://HOST:PORT, got {scheduler!r}")
     return DaskPool(scheduler) if scheduler else LocalPool(workers)

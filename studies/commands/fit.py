@@ -6,6 +6,7 @@ import argparse
 import logging
 import re
 
+import screwdoe._validation as _validate
 from screwdoe.studies._paths import output_directory
 from screwdoe.studies._units import parse_number
 
@@ -146,9 +147,7 @@ def run(args) -> int:
     from screwdoe.surrogate import ResponseSurface, write_standard_plots
 
     out = output_directory(args.out, option="--out")
-    alpha = parse_number(args.alpha, field="--alpha")
-    if not 0 < alpha < 1:
-        raise ValueError(f"--alpha must be in (0, 1), got {alpha:g}")
+    alpha = _validate.probability("--alpha", parse_number(args.alpha, field="--alpha"))
     factors = [parse_factor(f) for f in args.factor]
     hold = _parse_hold(args.hold)
     path = Path(args.data)

@@ -143,7 +143,7 @@ def test_a_second_run_resumes_and_runs_nothing(study):
     [
         ({"fidelity": "fast"}, SpecError,
          "fidelity must be one of smoke, quick, fine, paper, got 'fast'"),
-        ({"workers": 0}, ValueError, "workers must be >= 1, got 0"),
+        ({"workers": 0}, ValueError, "workers must be an integer >= 1, got 0"),
         ({"workers": 1.5}, TypeError, "workers must be an int >= 1, got 1.5"),
         ({"workers": 2, "scheduler": "tcp://127.0.0.1:8786"}, ValueError,
          "workers must not be given with scheduler"),

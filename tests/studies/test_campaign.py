@@ -213,7 +213,7 @@ def test_run_refuses_bad_options_before_running(tmp_path, capsys):
     assert main(["run", str(spec), "--out", str(tmp_path / "o"), "--resume"]) == 2
     assert "--resume needs an existing study" in capsys.readouterr().err
     assert main(["run", str(spec), "--workers", "0"]) == 2
-    assert "--workers must be >= 1, got 0" in capsys.readouterr().err
+    assert "--workers must be an integer >= 1, got 0" in capsys.readouterr().err
     bad = tmp_path / "bad.toml"
     bad.write_text(SPEC.replace("low = 2\n", "low = 12\n"))
     assert main(["run", str(bad), "--out", str(tmp_path / "o")]) == 2
