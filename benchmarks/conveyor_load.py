@@ -157,7 +157,8 @@ def _phases(run):
         (sim, "_forces_only", "forces after a change (compiled)", True),
         (sim, "_advance", "stepping loop (compiled)", True),
         (sim, "_rebuild", "neighbour rebuild, Python glue", False),
-        (sim, "_apply_outlets", "outlet deletion", False),
+        (sim, "_count_exits", "outlet counting", False),
+        (sim, "_remove_exits", "outlet deletion", False),
         (meshes, "on_rebuild", "mesh bins at a rebuild", False),
         (meshes, "before_advance", "mesh speed tables (Python)", False),
         (_neighbors, "make_grid", "neighbour rebuild (compiled)", True),
@@ -314,7 +315,8 @@ def step_phases(run, repeats: int, stepping_seconds_per_step: float) -> dict:
     inv_mass, inv_inertia, frc, trq, xref = (
         sim._inv_mass, sim._inv_inertia, sim._frc, sim._trq, sim._xref
     )  # fmt: skip
-    out_kind, out_data, surfaces = sim._out_kind, sim._out_data, sim._surfaces.data()
+    out_kind, out_data, exited = sim._out_kind, sim._out_data, sim._exit
+    surfaces = sim._surfaces.data()
 
     def all_forces():
         forces(prm, state, nbl, walls, ms, tri, hits, fields, wh, bufs, bounds, period, dt,
@@ -331,8 +333,8 @@ def step_phases(run, repeats: int, stepping_seconds_per_step: float) -> dict:
 
     def integration():
         _step.finish_and_drift(state, inv_mass, inv_inertia, frc, trq, xref, bufs, bounds,
-                               period, g, dt, True, out_kind, out_data, surfaces, disp2,
-                               outlet)  # fmt: skip
+                               period, g, dt, True, out_kind, out_data, exited, surfaces,
+                               disp2, outlet)  # fmt: skip
 
     def mesh_motion():
         advance_meshes(walls, ms, 0, dt)

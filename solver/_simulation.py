@@ -315,6 +315,8 @@ class Simulation:
         self._pid = np.zeros(0, dtype=np.int64)
         self._origin = np.zeros(0, dtype=np.int64)
         self._is_new = np.zeros(0, dtype=bool)
+        # 0, or k + 1 once the centre entered outlet k (counted; the next rebuild removes it)
+        self._exit = np.zeros(0, dtype=np.int64)
         self._next_id = 0
         self._particle_mats: set[int] = set()
         # neighbour list and history
@@ -533,6 +535,7 @@ class Simulation:
         self._pid = np.concatenate([self._pid, ids])
         self._origin = np.concatenate([self._origin, np.full(k, -1, dtype=np.int64)])
         self._is_new = np.concatenate([self._is_new, np.full(k, not checked, dtype=bool)])
+        self._exit = np.concatenate([self._exit, np.zeros(k, dtype=np.int64)])
         self._xref = np.concatenate([self._xref, pos])
         self._wkey = np.concatenate([self._wkey, np.full(k * self._n_slots, -1, dtype=np.int64)])
         self._whist = np.concatenate([self._whist, np.zeros((k * self._n_slots, _law.HIST_WIDTH))])
@@ -597,6 +600,11 @@ class Simulation:
     def add_outlet(self, region) -> Outlet:
         """Delete every particle whose centre enters ``region``; its mass is counted.
 
+        A particle is counted at the step its centre enters and removed at the next
+        neighbour-list rebuild, before the next callback, or at the end of the run, whichever
+        comes first; until then it moves on and interacts (at most half the Verlet skin), so
+        an outlet forces no rebuild of its own.
+
         Returns
         -------
         Outlet
@@ -620,7 +628,8 @@ class Simulation:
         """Delete every particle whose centre leaves the box ``region``; its mass is counted.
 
         Along periodic axes the domain is unbounded (the box's bounds there are ignored).
-        Particles outside the box when it is set are deleted after the next step.
+        Particles outside the box when it is set are counted at the next step. Deletion
+        follows :meth:`add_outlet`'s rule.
 
         Parameters
         ----------
@@ -894,7 +903,7 @@ class Simulation:
     # ---------------------------------------------------------------- rebuild
     _PER_PARTICLE = (
         "_pos", "_vel", "_omg", "_frc", "_trq", "_rad", "_mass", "_inv_mass", "_inertia",
-        "_inv_inertia", "_mat", "_pid", "_origin", "_is_new",
+        "_inv_inertia", "_mat", "_pid", "_origin", "_is_new", "_exit",
     )  # fmt: skip
 
     def _permute(self, perm):
@@ -1090,9 +1099,11 @@ class Simulation:
             self._inv_mass, self._inv_inertia, self._frc, self._trq, self._xref, nbl, walls,
             mesh_walls, wh, self._bufs, self._bounds, self._period, dt, self.gravity,
             float(np.linalg.norm(self.gravity)), self._range_extra, controls, self._out_kind,
-            self._out_data, self._surfaces.data(), self._run_stats,
+            self._out_data, self._exit, self._surfaces.data(), self._run_stats,
         )  # fmt: skip
         self._meshes.after_advance()
+        if self._outlets:
+            self._count_exits()
         return result
 
     def _warm_up(self) -> float:
@@ -1153,8 +1164,11 @@ class Simulation:
         if int(every) != every or every < 1:
             raise ValueError(f"every must be an integer >= 1, got {every!r}")
         clock = _CompileClock()
-        with clock.installed():
-            return self._run(duration, callback, int(every), clock)
+        try:
+            with clock.installed():
+                return self._run(duration, callback, int(every), clock)
+        finally:
+            self._flush_exits()  # after a stop too: no particle past an outlet stays visible
 
     def _needs_prepare(self) -> bool:
         bufs = self._bufs
@@ -1205,10 +1219,12 @@ class Simulation:
                     stacklevel=3,
                 )
                 warned = True
-            if code in (_step.NEED_REBUILD, _step.OUTLET_HIT, _step.INSERT_DUE):
+            if code == _step.OUTLET_HIT:
+                resume = True  # counted in _advance; removed at the next rebuild
+                continue
+            if code in (_step.NEED_REBUILD, _step.INSERT_DUE):
                 # mid-step: the drift of step `step_count` is done, its forces are not
-                if code == _step.OUTLET_HIT:
-                    deleted += self._apply_outlets()
+                deleted += self._remove_exits()
                 added, short = self._insert_due(dt) if self._inserters else (0, 0)
                 inserted += added
                 shortfall += short
@@ -1254,10 +1270,12 @@ class Simulation:
                     "check the mesh for duplicated triangles"
                 )
             if callback is not None and self.step_count % every == 0:
+                deleted += self._flush_exits()  # the callback sees no particle past an outlet
                 callback(self)
                 if self._needs_prepare():
                     self._after_callback(dt)
                     free_run = min(free_run, self._free_run())
+        deleted += self._flush_exits()
         wall = time.perf_counter() - t0 - (clock.seconds - c0)
         return RunReport(
             steps=done,
@@ -1339,23 +1357,38 @@ class Simulation:
             short += s_count
         return added, short
 
-    def _apply_outlets(self) -> int:
-        inside = np.full(self._pos.shape[0], -1, dtype=np.int64)
-        for k in range(len(self._outlets) - 1, -1, -1):
-            hit = _mask_inside(self._out_kind[k], self._out_data[k], self._pos)
-            inside[hit] = k
-        gone = inside >= 0
+    def _count_exits(self):
+        """Count the particles the last compiled call marked in an outlet (``_exit`` k + 1) at
+        that outlet, and mark them counted (-(k + 1)); they stay in the state until
+        :meth:`_remove_exits`, at the next rebuild."""
+        new = self._exit > 0
+        if not new.any():
+            return
+        outlet = self._exit[new] - 1
+        mat, mass = self._mat[new], self._mass[new]
         nm = len(self._materials)
-        for k in range(len(self._outlets)):
-            sel = inside == k
-            self._out_mass[k] += float(self._mass[sel].sum())
+        for k in np.unique(outlet):
+            sel = outlet == k
+            self._out_mass[k] += float(mass[sel].sum())
             self._out_count[k] += int(sel.sum())
-            self._out_by_material[k, :, 0] += np.bincount(self._mat[sel], minlength=nm)
-            self._out_by_material[k, :, 1] += np.bincount(
-                self._mat[sel], weights=self._mass[sel], minlength=nm
-            )
-        self._delete(gone)
-        return int(gone.sum())
+            self._out_by_material[k, :, 0] += np.bincount(mat[sel], minlength=nm)
+            self._out_by_material[k, :, 1] += np.bincount(mat[sel], weights=mass[sel], minlength=nm)
+        self._exit[new] = -self._exit[new]
+
+    def _remove_exits(self) -> int:
+        """Delete the particles counted at an outlet (the caller rebuilds); how many."""
+        gone = self._exit != 0
+        count = int(gone.sum())
+        if count:
+            self._delete(gone)
+        return count
+
+    def _flush_exits(self) -> int:
+        """:meth:`_remove_exits` and the rebuild it needs, at the end of a step."""
+        count = self._remove_exits()
+        if count:
+            self._rebuild()
+        return count
 
     # ------------------------------------------------------------------ state
     def _order(self):
@@ -1812,11 +1845,3 @@ def _regions_box_far():
     from .regions import Box
 
     return Box((1e6, 1e6, 1e6), (1e6 + 1, 1e6 + 1, 1e6 + 1))
-
-
-@numba.njit(cache=True)
-def _mask_inside(kind, data, pos):
-    out = np.zeros(pos.shape[0], dtype=np.bool_)
-    for i in range(pos.shape[0]):
-        out[i] = _regions.inside_region(kind, data, pos[i, 0], pos[i, 1], pos[i, 2])
-    return out

@@ -419,12 +419,27 @@ def reduce_and_kick(state, inv_mass, inv_inertia, frc, trq, bufs, bounds, gravit
         stats[t, S_NONFINITE] = bad
 
 
+@njit(cache=True)
+def _mark_exit(out_kind, out_data, exited, i, x, y, z):
+    """1 if particle i, not yet marked, now has its centre (x, y, z) in outlet k (the first
+    such k): ``exited[i]`` becomes k + 1. The caller counts it at once and removes it at the
+    next rebuild (``Simulation._count_exits``), so an outlet costs no rebuild of its own."""
+    if exited[i] != 0:
+        return 0
+    for k in range(out_kind.shape[0]):
+        if inside_region(out_kind[k], out_data[k], x, y, z):
+            exited[i] = k + 1
+            return 1
+    return 0
+
+
 @njit(cache=True, parallel=True)
 def kick_drift(state, inv_mass, inv_inertia, frc, trq, xref, bounds, period, dt, out_kind,
-               out_data, surfaces, chunk_disp2, chunk_outlet):  # fmt: skip
+               out_data, exited, surfaces, chunk_disp2, chunk_outlet):  # fmt: skip
     """Half kick with the last forces, drift positions by a full step; per chunk the largest
-    squared displacement since the last rebuild and whether a particle entered an outlet; the
-    crossings of the flux surfaces (``screwdoe.solver._flux.count_crossings``)."""
+    squared displacement since the last rebuild and whether a particle entered an outlet (see
+    :func:`_mark_exit`); the crossings of the flux surfaces
+    (``screwdoe.solver._flux.count_crossings``)."""
     pos, vel, omg, rad, mass, inertia, mat = state
     half_dt = 0.5 * dt
     n_chunks = bounds.shape[0] - 1
@@ -445,16 +460,14 @@ def kick_drift(state, inv_mass, inv_inertia, frc, trq, xref, bounds, period, dt,
             if d2 > best:
                 best = d2
             count_crossings(surfaces, i, x0, y0, z0, pos[i, 0], pos[i, 1], pos[i, 2], period)
-            for k in range(out_kind.shape[0]):
-                if inside_region(out_kind[k], out_data[k], pos[i, 0], pos[i, 1], pos[i, 2]):
-                    hit = 1
+            hit |= _mark_exit(out_kind, out_data, exited, i, pos[i, 0], pos[i, 1], pos[i, 2])
         chunk_disp2[t] = best
         chunk_outlet[t] = hit
 
 
 @njit(cache=True, parallel=True)
 def finish_and_drift(state, inv_mass, inv_inertia, frc, trq, xref, bufs, bounds, period,
-                     gravity, dt, drift, out_kind, out_data, surfaces, chunk_disp2,
+                     gravity, dt, drift, out_kind, out_data, exited, surfaces, chunk_disp2,
                      chunk_outlet):  # fmt: skip
     """End of a step and, when ``drift``, the first half of the next one, in one pass.
 
@@ -512,9 +525,7 @@ def finish_and_drift(state, inv_mass, inv_inertia, frc, trq, xref, bufs, bounds,
                 d2 = dx * dx + dy * dy + dz * dz
                 if d2 > best:
                     best = d2
-                for k in range(out_kind.shape[0]):
-                    if inside_region(out_kind[k], out_data[k], x, y, z):
-                        hit = 1
+                hit |= _mark_exit(out_kind, out_data, exited, i, x, y, z)
             vel[i, 0] = vx
             vel[i, 1] = vy
             vel[i, 2] = vz
@@ -530,15 +541,17 @@ def finish_and_drift(state, inv_mass, inv_inertia, frc, trq, xref, bufs, bounds,
 def advance(
     rolling, cohesion, nsteps, resume, prm, state, inv_mass, inv_inertia, frc, trq,
     xref, nbl, walls, mesh_walls, wall_hist, bufs, bounds, period, dt, gravity, g_mag,
-    range_extra, controls, out_kind, out_data, surfaces, run_stats,
+    range_extra, controls, out_kind, out_data, exited, surfaces, run_stats,
 ):  # fmt: skip
     """Advance up to ``nsteps`` velocity-Verlet steps inside one compiled loop.
 
     Stops early, mid-step (after the drift, before the forces), when a particle has moved more
-    than half the skin since the last rebuild (``NEED_REBUILD``), entered an outlet
-    (``OUTLET_HIT``), or when the drift that opens step ``controls.stop_after`` of this call is
-    done (``INSERT_DUE``: particles are to be inserted); the caller rebuilds and calls again with
-    ``resume=True``, which completes that step. Stops after a step whose largest overlap passes
+    than half the skin since the last rebuild (``NEED_REBUILD``), or when the drift that opens
+    step ``controls.stop_after`` of this call is done (``INSERT_DUE``: particles are to be
+    inserted); the caller rebuilds and calls again with ``resume=True``, which completes that
+    step. It also stops there when a particle entered an outlet (``OUTLET_HIT``, checked last:
+    ``exited`` marks it, see :func:`_mark_exit`); the caller counts it and calls again with
+    ``resume=True`` without a rebuild. Stops after a step whose largest overlap passes
     ``controls.overlap_stop`` (``OVERLAP_LIMIT``), that produced a non-finite value
     (``NONFINITE``) or ran out of wall history slots (``WALL_SLOTS_FULL``). The closing half
     kick of a step and the opening half kick and drift of the next run as one parallel pass
@@ -570,14 +583,14 @@ def advance(
     half_skin2 = half_skin * half_skin
     if nsteps > 0 and not resume:
         kick_drift(state, inv_mass, inv_inertia, frc, trq, xref, bounds, period, dt, out_kind,
-                   out_data, surfaces, chunk_disp2, chunk_outlet)  # fmt: skip
+                   out_data, exited, surfaces, chunk_disp2, chunk_outlet)  # fmt: skip
         advance_meshes(walls, meshes, 0, dt)
         if chunk_disp2.max() > half_skin2:
             return 0, NEED_REBUILD
-        if chunk_outlet.max() > 0:
-            return 0, OUTLET_HIT
         if stop_after == 0:
             return 0, INSERT_DUE
+        if chunk_outlet.max() > 0:
+            return 0, OUTLET_HIT
     for s in range(nsteps):
         compute_forces(rolling, cohesion, prm, state, nbl, walls, meshes, triangles,
                        hits, fields, wall_hist, bufs, bounds, period, dt, g_mag, range_extra,
@@ -596,8 +609,8 @@ def advance(
         stop = full > 0 or ovl > overlap_stop
         drift = s + 1 < nsteps and not stop
         finish_and_drift(state, inv_mass, inv_inertia, frc, trq, xref, bufs, bounds, period,
-                         gravity, dt, drift, out_kind, out_data, surfaces, chunk_disp2,
-                         chunk_outlet)  # fmt: skip
+                         gravity, dt, drift, out_kind, out_data, exited, surfaces,
+                         chunk_disp2, chunk_outlet)  # fmt: skip
         bad = 0.0
         for t in range(n_chunks):
             bad = max(bad, stats[t, S_NONFINITE])
@@ -627,10 +640,10 @@ def advance(
             advance_meshes(walls, meshes, s + 1, dt)
             if chunk_disp2.max() > half_skin2:
                 return s + 1, NEED_REBUILD
-            if chunk_outlet.max() > 0:
-                return s + 1, OUTLET_HIT
             if s + 1 == stop_after:
                 return s + 1, INSERT_DUE
+            if chunk_outlet.max() > 0:
+                return s + 1, OUTLET_HIT
     return nsteps, DONE
 
 
@@ -685,12 +698,12 @@ def _law_kernels(rolling, cohesion):
     def advance_law(
         nsteps, resume, prm, state, inv_mass, inv_inertia, frc, trq, xref, nbl, walls,
         mesh_walls, wall_hist, bufs, bounds, period, dt, gravity, g_mag, range_extra, controls,
-        out_kind, out_data, surfaces, run_stats,
+        out_kind, out_data, exited, surfaces, run_stats,
     ):  # fmt: skip
         return advance(
             rolling, cohesion, nsteps, resume, prm, state, inv_mass, inv_inertia, frc,
             trq, xref, nbl, walls, mesh_walls, wall_hist, bufs, bounds, period, dt, gravity,
-            g_mag, range_extra, controls, out_kind, out_data, surfaces, run_stats,
+            g_mag, range_extra, controls, out_kind, out_data, exited, surfaces, run_stats,
         )  # fmt: skip
 
     @njit(cache=True)

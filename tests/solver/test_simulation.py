@@ -442,6 +442,46 @@ def test_outlet_deletes_particles_and_counts_their_mass():
     assert all(z0[i] < 0.5 * 9.81 * t**2 + 0.0012 for i in gone)
 
 
+def _stream_into_an_outlet(outlet: bool):
+    """20 separate particles (r 1 mm, 5 mm apart) moving down at 0.05 m/s without gravity; the
+    centre of particle k crosses z = 0 in the middle of step 50 + 97 k + 1 (dt 1e-5 s)."""
+    mat = Material("m", density=2500.0, youngs_modulus=1e7, poisson_ratio=0.3)
+    inter = {("m", "m"): Interaction(restitution=0.5, friction=0.3)}
+    sim = Simulation([mat], inter, gravity=(0, 0, 0), dt=1e-5)
+    v, dt = 0.05, 1e-5
+    entry = 50 + 97 * np.arange(20) + 1
+    z0 = (entry - 0.5) * v * dt
+    pos = np.column_stack([0.005 * np.arange(20), np.zeros(20), z0])
+    sim.add_particles(pos, 0.001, "m", velocities=[[0.0, 0.0, -v]] * 20)
+    out = sim.add_outlet(Box((-1, -1, -1), (1, 1, 0.0))) if outlet else None
+    return sim, out, entry
+
+
+def test_an_outlet_counts_a_particle_at_its_step_and_costs_no_rebuild_of_its_own():
+    sim, out, entry = _stream_into_an_outlet(outlet=True)
+    seen = []
+
+    def record(s):
+        z_min = s.positions[:, 2].min(initial=np.inf)
+        seen.append((s.step_count, s.outlet_count(out), s.n_particles, z_min))
+
+    report = sim.run(2000 * 1e-5, callback=record, every=10)
+    for step, counted, present, z_min in seen:
+        entered = int((entry <= step).sum())
+        assert counted == entered  # counted at the step the centre entered
+        assert present == 20 - entered  # the callback sees none past the outlet
+        assert z_min > 0.0
+    assert sim.outlet_count(out) == 20 and sim.n_particles == 0 and report.deleted == 20
+    # no rebuild for an entry: the outlet adds none to the displacement-driven rebuilds
+    bare, _, _ = _stream_into_an_outlet(outlet=False)
+    bare_report = bare.run(2000 * 1e-5)
+    sim2, out2, _ = _stream_into_an_outlet(outlet=True)
+    report2 = sim2.run(2000 * 1e-5)
+    assert bare_report.rebuilds >= 10  # 1 mm of travel, a rebuild per 50 um (half the skin)
+    assert report2.rebuilds <= bare_report.rebuilds + 1  # + the flush at the end of the run
+    assert sim2.outlet_count(out2) == 20
+
+
 # ------------------------------------------------------------------------------ bad input
 def _basic():
     mat = Material("m", density=2500.0, youngs_modulus=1e7, poisson_ratio=0.3)
