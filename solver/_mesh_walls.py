@@ -32,7 +32,7 @@ def _empty_mesh_arrays() -> MeshArrays:
         np.zeros((0, 3, 3)), np.zeros((0, 3)), np.zeros((0, 3), np.int64), np.zeros(1, np.int64),
         i1, i1.copy(), np.zeros(0, np.bool_), np.zeros((0, 2), np.int64), i1.copy(),
         np.zeros(1, np.int64), np.zeros((0, 3)), np.zeros(0, np.bool_),
-        np.zeros((0, 2), np.int64), i1.copy(),
+        np.zeros((0, 2), np.int64), i1.copy(), np.zeros((0, 4)),
     )  # fmt: skip
 
 
@@ -78,6 +78,7 @@ def concatenate_mesh_arrays(topologies) -> MeshArrays:
         owner[owner[:, 0] >= 0, 0] += toff
         parts["vertex_owner"].append(owner)
         parts["patch"].append(a.patch + toff)
+        parts["bound"].append(a.bound)
         toff += nt
         voff += nv
         eoff += ne

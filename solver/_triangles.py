@@ -121,6 +121,7 @@ MeshArrays = namedtuple(
         "vertex_flat",  # (nv,) bool, by welded id
         "vertex_owner",  # (nv, 2) int: key (triangle, local vertex), by welded id
         "patch",  # (nt,) int: owner (smallest triangle id) of the flat patch
+        "bound",  # (nt, 4) float: sphere holding the triangle (centroid, radius), m
     ],
 )
 
@@ -459,6 +460,7 @@ class MeshTopology:
                 vertex_flat,
                 vertex_owner,
                 patch,
+                bounding_spheres(corners),
             ),
         )
 
@@ -508,6 +510,15 @@ def _check_periodic(periodic):
 
 
 # --- kernels ---------------------------------------------------------------------------------
+
+
+def bounding_spheres(corners: np.ndarray) -> np.ndarray:
+    """(nt, 4): each triangle's centroid and the largest centroid-corner distance, m (a sphere
+    holding the triangle: the contact query skips triangles whose sphere the particle cannot
+    reach)."""
+    centroid = corners.mean(axis=1)
+    radius = np.sqrt(((corners - centroid[:, None, :]) ** 2).sum(axis=2)).max(axis=1)
+    return np.ascontiguousarray(np.column_stack([centroid, radius]))
 
 
 @njit(cache=True)
@@ -689,6 +700,7 @@ def contacts_kernel(positions, radii, begin, end, grid, mesh, out, capacity, cou
     vertex_flat = mesh.vertex_flat
     vertex_owner = mesh.vertex_owner
     patch = mesh.patch
+    bound = mesh.bound
     o_particle = out.particle
     o_tri = out.triangle
     o_ktri = out.key_triangle
@@ -726,6 +738,11 @@ def contacts_kernel(positions, radii, begin, end, grid, mesh, out, capacity, cou
                 ax, ay, az = corners[tri, 0, 0], corners[tri, 0, 1], corners[tri, 0, 2]
                 h = (px - ax) * nx + (py - ay) * ny + (pz - az) * nz
                 if abs(h) >= radius:
+                    continue
+                # no point of the triangle (or of its face tolerance band) within the radius
+                bx, by, bz = px - bound[tri, 0], py - bound[tri, 1], pz - bound[tri, 2]
+                far = radius + bound[tri, 3] + tol_len
+                if bx * bx + by * by + bz * bz >= far * far:
                     continue
                 qx, qy, qz, feature = _closest_point_xyz(
                     px, py, pz, ax, ay, az,

@@ -881,3 +881,18 @@ def test_terrain_random_sweep_against_the_numpy_rule(seed):
         np.testing.assert_allclose(got.overlap[a], ovl[b], atol=1e-9)
         multi += len(got) > 1
     print(f"terrain seed {seed}: 1500 spheres, {multi} with several contacts")
+
+
+def test_bounding_spheres_hold_every_point_of_their_triangle_and_touch_a_corner():
+    from screwdoe.solver._triangles import bounding_spheres
+
+    rng = np.random.default_rng(7)
+    corners = rng.normal(size=(200, 3, 3)) * rng.uniform(1e-3, 1.0, size=(200, 1, 1))
+    corners[0] = [[0, 0, 0], [1, 0, 0], [0, 1e-9, 0]]  # a sliver
+    bound = bounding_spheres(corners)
+    w = rng.dirichlet([1.0, 1.0, 1.0], size=500)
+    points = np.einsum("sk,tkc->tsc", w, corners)  # 500 points inside each triangle
+    dist = np.linalg.norm(points - bound[:, None, :3], axis=2)
+    assert np.all(dist <= bound[:, 3:4] * (1 + 1e-12))
+    corner_dist = np.linalg.norm(corners - bound[:, None, :3], axis=2)
+    np.testing.assert_allclose(corner_dist.max(axis=1), bound[:, 3], rtol=1e-12)
