@@ -25,7 +25,7 @@ It prints one JSON line with:
   measured time per step minus the forces, the integration and the mesh motion (the serial
   reductions between the parallel passes).
 
-With ``--bed`` it also runs ``benchmarks.bed``'s dense bed at the same thread count in the same
+With ``--bed`` it then runs ``benchmarks.bed``'s dense bed at the same thread count in a fresh
 process (``--bed-settle`` untimed steps, 5,000 timed) and prints the conveyor's particle-steps/s
 over the bed's (issue targets: at least 0.8 at 1 thread, 0.7 at 2).
 
@@ -39,6 +39,8 @@ import dataclasses
 import json
 import math
 import pickle
+import subprocess
+import sys
 import time
 import warnings
 from pathlib import Path
@@ -353,22 +355,14 @@ def step_phases(run, repeats: int, stepping_seconds_per_step: float) -> dict:
     return out
 
 
-def bed_figure(settle: int, measure: int = 5000) -> dict:
-    """``benchmarks.bed``'s dense bed at the current thread count (particle-steps/s)."""
-    from benchmarks import bed
-
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", RuntimeWarning)
-        sim = bed.build(30)
-        sim.run(settle * sim.dt)
-        report = sim.run(measure * sim.dt)
-    return {
-        "particles": sim.n_particles,
-        "settle_steps": settle,
-        "steps": report.steps,
-        "seconds": report.wall_seconds,
-        "particle_steps_per_s": sim.n_particles * report.steps / report.wall_seconds,
-    }
+def bed_figure(threads: int, settle: int) -> dict:
+    """``python -m benchmarks.bed`` at ``threads`` in a fresh process, right after the conveyor
+    (its JSON line). In this process the conveyor's state would still be in memory: the bed
+    ran at 4.19 M particle-steps/s on 2 threads there, against 6.03 M on its own."""
+    cmd = [sys.executable, "-m", "benchmarks.bed", "--threads", str(threads)]
+    cmd += ["--settle", str(settle)]
+    done = subprocess.run(cmd, check=True, capture_output=True, text=True)
+    return json.loads(done.stdout.strip().splitlines()[-1])
 
 
 def main(argv=None) -> int:
@@ -384,7 +378,7 @@ def main(argv=None) -> int:
     parser.add_argument("--state-dir", type=Path, default=Path("benchmarks/.state"),
                         help="where start states are kept (benchmarks/.state)")  # fmt: skip
     parser.add_argument("--rebuild-state", action="store_true", help="build the start anew")
-    parser.add_argument("--bed", action="store_true", help="also the dense bed, same process")
+    parser.add_argument("--bed", action="store_true", help="then the dense bed, same threads")
     parser.add_argument("--bed-settle", type=int, default=20000, help="bed's untimed steps")
     args = parser.parse_args(argv)
     for name in ("threads", "chunks", "repeats"):
@@ -420,7 +414,7 @@ def main(argv=None) -> int:
     }
     out["step_phases_ms"] = step_phases(run, args.repeats, timed["stepping_seconds_per_step"])
     if args.bed:
-        out["bed"] = bed_figure(args.bed_settle)
+        out["bed"] = bed_figure(numba.get_num_threads(), args.bed_settle)
         out["conveyor_over_bed"] = out["particle_steps_per_s"] / out["bed"]["particle_steps_per_s"]
     print(json.dumps(out, default=_plain))
     return 0

@@ -70,6 +70,7 @@ def test_doubling_the_hopper_head_changes_flow_and_torque_by_less_than_5_percent
         for head in (2, 4)
     }  # fmt: skip
     assert all(r.parameters["clearance_resolved"] for rs in runs.values() for r in rs)
+    changes = {}
     for name, value in (
         ("mass_flow", lambda r: r.mass_flow),
         ("simulated torque", lambda r: r.wall_regions["torque"].sum()),
@@ -78,7 +79,9 @@ def test_doubling_the_hopper_head_changes_flow_and_torque_by_less_than_5_percent
         spread = np.std([value(r) for r in runs[2]], ddof=1)
         print(f"{name}: head 2 D {base:.4g} (seed spread {spread:.2g}), head 4 D {high:.4g}, "
               f"change {high / base - 1:+.1%}")  # fmt: skip
-        assert abs(high / base - 1.0) < 0.05, name
+        changes[name] = high / base - 1.0
+    for name, change in changes.items():  # both figures are printed before either is judged
+        assert abs(change) < 0.05, name
 
 
 def test_a_truncated_run_of_8_pitches_gives_the_whole_screws_power(whole):
