@@ -717,12 +717,28 @@ class Simulation:
 
     def _delete(self, gone):
         """Remove the particles of the mask ``gone`` (engine order), banking their flux
-        crossings."""
+        crossings. The kept particles past the new count move into the holes, so a deletion
+        moves as many rows as it deletes; the rebuild that follows every deletion re-sorts."""
         self._flux.on_delete(gone, self._pos, self._period, self._mass)
         self._surfaces.on_delete(gone, self._mass)
-        keep = np.nonzero(~gone)[0]
-        self._permute(keep)
-        self._xref = self._xref[keep]
+        n = gone.shape[0]
+        m = n - int(np.count_nonzero(gone))
+        holes = np.flatnonzero(gone[:m])
+        tail = m + np.flatnonzero(~gone[m:])
+        s = self._n_slots
+        for name in (*self._PER_PARTICLE, "_xref"):
+            a = getattr(self, name)
+            a[holes] = a[tail]
+            setattr(self, name, a[:m])
+        for name in ("_wkey", "_whist"):
+            a = getattr(self, name)
+            rows = a.reshape(n, s, *a.shape[1:])
+            rows[holes] = rows[tail]
+            setattr(self, name, a[: m * s])
+        perm = np.arange(m)
+        perm[holes] = tail
+        self._flux.on_permute(perm)
+        self._surfaces.on_permute(perm)
 
     def mass_balance(self) -> pd.DataFrame:
         """Particles and mass per material: added, present and deleted.
@@ -907,32 +923,19 @@ class Simulation:
     )  # fmt: skip
 
     def _permute(self, perm):
-        """Reorder every per-particle array: new index k is old index perm[k].
-
-        A full permutation (a rebuild's re-sort) is applied in place, one array at a time, so
-        the rebuild makes no second copy of the state or the wall history; a subset (outlet
-        deletions) is gathered into new arrays.
-        """
+        """Reorder every per-particle array by the permutation ``perm`` (a rebuild's re-sort):
+        new index k is old index perm[k]. Applied in place, one array at a time, so the rebuild
+        makes no second copy of the state or the wall history."""
         n = self._pos.shape[0]
-        s = self._n_slots
         if n == 0:
             return
-        if perm.shape[0] == n:
-            done = np.empty(n, dtype=np.uint8)
-            for name in (*self._PER_PARTICLE, "_wkey", "_whist"):
-                a = getattr(self, name)
-                if not a.flags.c_contiguous:
-                    a = np.ascontiguousarray(a)
-                    setattr(self, name, a)
-                _neighbors.permute_rows(a.reshape(n, -1), perm, done)
-        else:
-            for name in self._PER_PARTICLE:
-                setattr(self, name, np.ascontiguousarray(getattr(self, name)[perm]))
-            k = perm.shape[0]
-            self._wkey = np.ascontiguousarray(self._wkey.reshape(n, s)[perm].reshape(k * s))
-            self._whist = np.ascontiguousarray(
-                self._whist.reshape(n, -1)[perm].reshape(k * s, self._whist.shape[1])
-            )
+        done = np.empty(n, dtype=np.uint8)
+        for name in (*self._PER_PARTICLE, "_wkey", "_whist"):
+            a = getattr(self, name)
+            if not a.flags.c_contiguous:
+                a = np.ascontiguousarray(a)
+                setattr(self, name, a)
+            _neighbors.permute_rows(a.reshape(n, -1), perm, done)
         self._flux.on_permute(perm)
         self._surfaces.on_permute(perm)
 
