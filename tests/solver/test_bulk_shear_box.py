@@ -170,8 +170,9 @@ def assert_no_cohesion(res: ShearBoxResult):
 #: travel): friction 0.2 gives 22.8 +- 1.7 deg against the limestone's 26.8 +- 1.5, a
 #: difference of 4.0 deg against the 4.5 this asks (1.8 combined standard errors): the trend
 #: is there, not resolved with three normal stresses in a box ten grains wide. Before, with the
-#: walls' reaction and 6 mm travel: 23.9 +- 0.3 against 24.9 +- 2.1, and rolling friction 0.05
-#: gave 38.5 +- 7.2 deg (see docs/validation.md).
+#: walls' reaction and 6 mm travel: 23.9 +- 0.3 against 24.9 +- 2.1. Rolling friction 0.05
+#: gives 29.2 +- 1.8 deg against the limestone's 26.8 +- 1.5 at 0.4: the other way round, 1.0
+#: combined standard error (see docs/validation.md).
 KNOWN_BIAS = pytest.mark.xfail(
     reason="the box does not resolve the friction trends at 2 standard errors yet",
     strict=False,
@@ -209,8 +210,8 @@ def test_the_walls_take_more_than_the_shear_plane(limestone):
 @pytest.mark.slow
 def test_frictionless_spheres_shear_at_a_low_friction_angle(limestone):
     """Frictionless particles and walls: phi near Peyneau & Roux's 5.7 deg, far below the
-    frictional limestone's. Measured 7.2 +- 0.6 deg against the limestone's 24.9 +- 2.1 with the
-    walls' reaction and 6 mm travel; not yet remeasured with the contact traction and 15 mm."""
+    frictional limestone's. Measured 5.0 +- 1.5 deg (c 119 +- 168 Pa) against the limestone's
+    26.8 +- 1.5 with the contact traction and 15 mm travel (docs/validation.md)."""
     res = shear(friction=0.0, rolling_friction=0.0, wall_friction=0.0, wall_rolling_friction=0.0)
     assert_mohr_coulomb(res)
     assert res.steady.friction_angle_deg < 12.0
