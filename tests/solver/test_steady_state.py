@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 from scipy import stats
 
-from screwdoe.solver._steady_state import batch_means, mser_truncation, steady_mean
+from screwdoe.solver._steady_state import batch_means, mser_truncation, steady_mean, trend_drifting
 
 
 def test_batch_means_of_a_pulse_per_period_equal_its_mean():
@@ -89,3 +89,14 @@ def test_a_trend_of_several_standard_errors_is_drifting():
     assert trend_drifting(series)
     # a significant but tiny trend (0.3 % across the window) is below the tolerance
     assert not trend_drifting(1.0 + 0.0004 * np.arange(8) + rng.normal(0, 1e-5, 8))
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="known defect: a 3-batch window leaves the slope's t test one degree of freedom "
+    "(5 % quantile 12.7), so a 34 % rise passes as steady (docs/validation.md, Session 11)",
+)
+def test_a_window_rising_by_a_third_is_drifting():
+    # the window a hopper run at 8 housing diameters of head was accepted on (seed 004's 10 mm
+    # clearance, quick, seed 0): mass flow per revolution, kg/s, with the holdup still rising
+    assert trend_drifting(np.array([1.256657, 1.531967, 1.678503]))
