@@ -121,7 +121,6 @@ class PhaseClock:
 
     def __init__(self):
         self.exclusive = {}
-        self.calls = {}
         self._stack = []
 
     def wrap(self, owner, attribute: str, phase: str):
@@ -138,7 +137,6 @@ class PhaseClock:
                 total = time.perf_counter() - t0
                 children = self._stack.pop()
                 self.exclusive[phase] = self.exclusive.get(phase, 0.0) + total - children
-                self.calls[phase] = self.calls.get(phase, 0) + 1
                 if self._stack:
                     self._stack[-1] += total
 
@@ -146,8 +144,8 @@ class PhaseClock:
         return inner if own else None
 
 
-#: Python-level phases: (owner, attribute, phase, compiled?)
 def _phases(run):
+    """The timed phases: (owner, attribute, phase, compiled?)."""
     from screwdoe.solver import _neighbors, _step
 
     sim = run.sim

@@ -1170,8 +1170,9 @@ class Simulation:
         try:
             with clock.installed():
                 return self._run(duration, callback, int(every), clock)
-        finally:
-            self._flush_exits()  # after a stop too: no particle past an outlet stays visible
+        except BaseException:
+            self._flush_exits()  # after a stop too (_run flushes on its own way out)
+            raise
 
     def _needs_prepare(self) -> bool:
         bufs = self._bufs

@@ -309,7 +309,7 @@ def contact_traction(sim, planes):
     for z in planes:
         cross |= (lo < z) & (hi >= z)
     e = np.flatnonzero(cross)
-    i, j = i[e], j[e]
+    i, j, lo, hi = i[e], j[e], lo[e], hi[e]
     branch = pos[i] - pos[j]
     period = sim._period  # minimum image along periodic axes (0: not periodic)
     wrap = period > 0
@@ -320,6 +320,7 @@ def contact_traction(sim, planes):
     touch = delta > 0.0
     e, i, j, branch, dist, delta = e[touch], i[touch], j[touch], branch[touch], dist[touch], \
         delta[touch]  # fmt: skip
+    lo, hi = lo[touch], hi[touch]
     p = sim._prm[mat[i], mat[j]]
     r_eff = rad[i] * rad[j] / (rad[i] + rad[j])
     a = np.sqrt(r_eff * delta)
@@ -328,9 +329,8 @@ def contact_traction(sim, planes):
     force -= (8.0 * p["g_star"] * a)[:, None] * hist[e, :3]
     # on the particle above: i's force if i is the upper one, else j's (the opposite)
     up = np.where(pos[i, 2] > pos[j, 2], 1.0, -1.0)[:, None] * force
-    zlo, zhi = np.minimum(pos[i, 2], pos[j, 2]), np.maximum(pos[i, 2], pos[j, 2])
     for k, z in enumerate(planes):
-        m = (zlo < z) & (zhi >= z)
+        m = (lo < z) & (hi >= z)
         out[k] = up[m].sum(axis=0)
     return out
 
@@ -449,7 +449,8 @@ def _shear_one(tm, material, sigma, velocity, length, travel, seed):
                                         "lid_height"])  # fmt: skip
     tau = curve["shear_stress"].to_numpy()
     sig = curve["normal_stress"].to_numpy()
-    k_peak = int(np.argmax(_smoothed(tau)))
+    smooth_tau = _smoothed(tau)
+    k_peak = int(np.argmax(smooth_tau))
     tail = slice(_RECORDS - _RECORDS // 3, None)
     batches = np.array([b.mean() for b in np.array_split(tau[tail], 4)])
     lid_sigma = float(curve["lid_normal_stress"].mean())
@@ -457,7 +458,7 @@ def _shear_one(tm, material, sigma, velocity, length, travel, seed):
         target_normal_stress=float(sigma),
         normal_stress=float(sig[tail].mean()),
         peak_normal_stress=float(_smoothed(sig)[k_peak]),
-        peak_shear_stress=float(_smoothed(tau)[k_peak]),
+        peak_shear_stress=float(smooth_tau[k_peak]),
         peak_displacement=float(curve["displacement"].iloc[k_peak]),
         steady_shear_stress=float(tau[tail].mean()),
         steady_shear_stress_stderr=float(batches.std(ddof=1) / math.sqrt(batches.size)),
