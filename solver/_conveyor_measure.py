@@ -11,7 +11,9 @@ crossed if they were still upstream.
 per-revolution batch values of several signals at once: the MSER truncation point of each
 steering signal (mass flow, torque, and in full mode the hold-up), the largest of them starts
 the common steady window, and every response is averaged over that same window with its
-batch-means standard error, so ratios (specific energy) can use the batch covariance.
+batch-means standard error, so ratios (specific energy) can use the batch covariance. In full
+mode the window must also balance: the hold-up may not change by more than a small fraction of
+the mass conveyed per revolution (`screwdoe.solver._steady_state.accumulating`).
 
 `bed_kinematics` reduces one sample of the bed to the two numbers that explain a volumetric
 efficiency below the fill: how fast the bed advances against the flight's own axial speed, and
@@ -27,7 +29,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from screwdoe.solver._steady_state import MIN_STEADY_BATCHES, mser_truncation, trend_drifting
+from screwdoe.solver._steady_state import (
+    MIN_STEADY_BATCHES,
+    accumulating,
+    mser_truncation,
+    trend_drifting,
+)
 
 
 class SectionCounter:
@@ -102,8 +109,9 @@ class WindowStats:
         Index of the first revolution in the window.
     n_batches : int
     steady : bool
-        False when a steering signal was still drifting (MSER minimum at the end of the
-        searched half) or fewer than `MIN_STEADY_BATCHES` revolutions remain.
+        False when a steering signal still drifts (a significant trend), the hold-up still
+        accumulates against the mass conveyed, or fewer than `MIN_STEADY_BATCHES` revolutions
+        remain.
     means, stderrs : dict
         Signal -> window mean and batch-means standard error (NaN with one batch).
     """
@@ -177,7 +185,9 @@ def drifting(values) -> tuple[int, bool]:
     return d, trend_drifting(values[d:])
 
 
-def reduce_window(batches: dict, steering: tuple[str, ...]) -> WindowStats:
+def reduce_window(
+    batches: dict, steering: tuple[str, ...], balance: tuple[str, str, float] | None = None
+) -> WindowStats:
     """Common steady window of per-revolution batches and every signal's mean and stderr.
 
     Parameters
@@ -186,6 +196,9 @@ def reduce_window(batches: dict, steering: tuple[str, ...]) -> WindowStats:
         Signal -> (n,) per-revolution values (all the same length).
     steering : tuple of str
         Signals whose drift decides the window.
+    balance : (str, str, float), optional
+        (hold-up signal in kg, mass-flow signal in kg/s, batch length in s): the window is not
+        steady while the hold-up accumulates against the mass conveyed.
     """
     n = len(next(iter(batches.values())))
     start, steady = 0, True
@@ -195,6 +208,10 @@ def reduce_window(batches: dict, steering: tuple[str, ...]) -> WindowStats:
         steady &= not drift
     window = n - start
     steady &= window >= MIN_STEADY_BATCHES
+    if balance is not None:
+        holdup, flow, period = balance
+        conveyed = np.asarray(batches[flow], dtype=float)[start:] * period
+        steady &= not accumulating(np.asarray(batches[holdup], dtype=float)[start:], conveyed)
     means, errs = {}, {}
     for name, values in batches.items():
         w = np.asarray(values, dtype=float)[start:]

@@ -38,8 +38,9 @@ engine's 15 % restitution comes out about 2 % low, so ``paper`` takes 10 %; the 
 20-25 % and accept a few per cent.
 
 Duration: whole revolutions, at least ``min_revolutions``; the run stops as soon as mass flow
-and torque are steady (MSER truncation of per-revolution batch means,
-:mod:`screwdoe.solver._steady_state`) with ``window_revolutions`` in the steady window, and at
+and torque are steady (MSER truncation of per-revolution batch means and a trend test,
+:mod:`screwdoe.solver._steady_state`; in full mode the hold-up too, which must also balance
+against the mass conveyed) with ``window_revolutions`` in the steady window, and at
 ``max_revolutions`` or ``max_simulated_time`` at the latest (flagged not steady). Samples:
 ``samples_per_revolution``.
 

@@ -11,6 +11,14 @@ when the window's least-squares trend is significant (two-sided t test on the sl
 when fewer than `MIN_STEADY_BATCHES` batches remain. (MSER alone cannot tell: on a short, noisy
 but stationary series its minimum often lies at the end of the searched half.)
 
+The trend test has n - 2 degrees of freedom: on the three to four batches a short window holds
+it cannot reject even a large drift (the two-sided 5 % quantile is 12.7 at one degree of
+freedom). Where the series has a conserved quantity, the mass balance needs no such power:
+`accumulating` flags a window whose hold-up still changes, per batch, by more than
+`ACCUMULATION_TOLERANCE` of the mass conveyed in a batch. At a steady state inflow equals
+outflow; a hold-up growing by that fraction of the throughput means the outflow is still about
+that fraction away from the inflow it will settle to.
+
 The standard error is the batch-means estimate s_b / sqrt(n_b) over the steady batches.
 """
 
@@ -23,6 +31,7 @@ import numpy as np
 MIN_STEADY_BATCHES = 3  # fewer batch means give no usable standard error
 DRIFT_ALPHA = 0.05  # significance level of the window's trend
 DRIFT_TOLERANCE = 0.01  # trend change across the window below which it is not a drift
+ACCUMULATION_TOLERANCE = 0.03  # hold-up change per batch / mass conveyed per batch
 
 
 @dataclass(frozen=True)
@@ -130,6 +139,12 @@ def mser_truncation(means: np.ndarray) -> int:
     return int(np.argmin(scores))  # the first minimum on ties
 
 
+def _slope(y: np.ndarray) -> float:
+    """Least-squares slope of `y` against its index (units of y per batch)."""
+    x = np.arange(len(y)) - 0.5 * (len(y) - 1)
+    return float(x @ (y - y.mean()) / (x @ x))
+
+
 def trend_drifting(window: np.ndarray) -> bool:
     """Whether batch means still drift: a significant trend that moves the mean noticeably.
 
@@ -145,7 +160,7 @@ def trend_drifting(window: np.ndarray) -> bool:
     if n < 3:
         return False
     x = np.arange(n) - 0.5 * (n - 1)
-    slope = float(x @ (y - y.mean()) / (x @ x))
+    slope = _slope(y)
     change = abs(slope) * (n - 1)
     if change <= DRIFT_TOLERANCE * abs(y.mean()):
         return False
@@ -155,6 +170,31 @@ def trend_drifting(window: np.ndarray) -> bool:
         return True
     t = abs(slope) / np.sqrt(s2 / float(x @ x))
     return bool(t > stats.t.ppf(1.0 - 0.5 * DRIFT_ALPHA, n - 2))
+
+
+def accumulating(holdup: np.ndarray, conveyed: np.ndarray) -> bool:
+    """Whether the hold-up still grows or shrinks against the mass conveyed (the mass balance).
+
+    Parameters
+    ----------
+    holdup : (n,) float
+        Hold-up in each batch of the window (batch means), kg.
+    conveyed : (n,) float
+        Mass conveyed through the measuring section in each batch, kg.
+
+    Returns
+    -------
+    bool
+        True when the least-squares slope of the hold-up, kg per batch, exceeds
+        `ACCUMULATION_TOLERANCE` of the mean mass conveyed per batch. False with fewer than two
+        batches, or when nothing is conveyed (the balance has no scale; the hold-up's own trend
+        test still applies).
+    """
+    holdup = np.asarray(holdup, dtype=float)
+    throughput = float(np.mean(conveyed)) if len(conveyed) else 0.0
+    if len(holdup) < 2 or not throughput > 0.0:
+        return False
+    return abs(_slope(holdup)) > ACCUMULATION_TOLERANCE * throughput
 
 
 def steady_mean(t: np.ndarray, y: np.ndarray, period: float) -> SteadyEstimate:

@@ -28,8 +28,10 @@ of measurement as the pour test measures a poured bed (:mod:`screwdoe.solver._pe
 
 Steady state and errors: mass flow, torque and (full mode) the hold-up are reduced to one value
 per screw revolution; the start-up transient is cut by MSER truncation of those batch means
-(:mod:`solver._steady_state`; the windowed means stop drifting), every response is averaged over
-the common steady window and its standard error is the batch-means error. When the duration runs
+(:mod:`solver._steady_state`; the windowed means stop drifting, and in full mode the hold-up no
+longer grows or shrinks by more than 3 % of the mass conveyed per revolution), every response is
+averaged over the common steady window and its standard error is the batch-means error. When the
+duration runs
 out first, ``steady`` is False and a RuntimeWarning says so.
 
 Signs: ``torque`` is the drive torque about the screw axis, ``power = torque * omega`` the drive
@@ -936,14 +938,14 @@ class _ConveyorRun:
                 n = len(wall_batches)
                 if n_requested is None and n >= min(self.preset.min_revolutions, limit):
                     batches = self._batches(wall_batches)
-                    window = _conveyor_measure.reduce_window(batches, self._steering())
+                    window = self._window(batches)
                     if window.steady and window.n_batches >= self.preset.window_revolutions:
                         break
         finally:
             if self.bar is not None:
                 self.bar.close()
         batches = self._batches(wall_batches)
-        window = _conveyor_measure.reduce_window(batches, self._steering())
+        window = self._window(batches)
         steady = window.steady
         if n_requested is None:
             steady &= window.n_batches >= min(self.preset.window_revolutions, limit)
@@ -1021,9 +1023,15 @@ class _ConveyorRun:
         if self.bar is not None:
             self.bar.n = 0
 
-    def _steering(self):
-        return ("mass_flow", "torque", "holdup_mass") if self.mode == "full" else (
-            "mass_flow", "torque")  # fmt: skip
+    def _window(self, batches: dict):
+        """The steady window: mass flow and torque steer it; in full mode the hold-up does too,
+        and it must balance against the mass conveyed."""
+        if self.mode == "full":
+            return _conveyor_measure.reduce_window(
+                batches, ("mass_flow", "torque", "holdup_mass"),
+                balance=("holdup_mass", "mass_flow", self.period),
+            )  # fmt: skip
+        return _conveyor_measure.reduce_window(batches, ("mass_flow", "torque"))
 
     def _batches(self, wall_batches) -> dict:
         frame = pd.DataFrame(self.samples)

@@ -101,3 +101,18 @@ def test_bed_kinematics_weighs_by_moment_of_inertia_and_is_nan_when_empty():
     assert corotation == pytest.approx(expected, rel=1e-12)
     axial, corotation = bed_kinematics(np.zeros((0, 3)), np.zeros((0, 3)), np.zeros(0), 2.0, 0.1)
     assert np.isnan(axial) and np.isnan(corotation)
+
+
+def test_a_window_whose_hold_up_still_grows_is_not_steady():
+    # seed 004's 10 mm clearance at quick, 8 housing diameters of head, seed 0: per-revolution
+    # mass flow (kg/s), torque (N m) and hold-up (kg) of 0.3 s revolutions. The trend tests
+    # accept revolutions 2-4 (one degree of freedom each); the hold-up's balance does not.
+    batches = {
+        "mass_flow": np.array([1.092359, 1.079038, 1.256657, 1.531967, 1.678503]),
+        "torque": np.array([0.996811, 1.106787, 1.445881, 1.861902, 2.066776]),
+        "holdup_mass": np.array([2.233883, 2.569396, 2.852851, 3.104606, 3.290336]),
+    }
+    steering = ("mass_flow", "torque", "holdup_mass")
+    assert reduce_window(batches, steering).steady
+    w = reduce_window(batches, steering, balance=("holdup_mass", "mass_flow", 0.3))
+    assert w.start == 2 and not w.steady

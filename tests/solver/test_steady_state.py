@@ -2,7 +2,14 @@ import numpy as np
 import pytest
 from scipy import stats
 
-from screwdoe.solver._steady_state import batch_means, mser_truncation, steady_mean, trend_drifting
+from screwdoe.solver._steady_state import (
+    ACCUMULATION_TOLERANCE,
+    accumulating,
+    batch_means,
+    mser_truncation,
+    steady_mean,
+    trend_drifting,
+)
 
 
 def test_batch_means_of_a_pulse_per_period_equal_its_mean():
@@ -91,12 +98,28 @@ def test_a_trend_of_several_standard_errors_is_drifting():
     assert not trend_drifting(1.0 + 0.0004 * np.arange(8) + rng.normal(0, 1e-5, 8))
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="known defect: a 3-batch window leaves the slope's t test one degree of freedom "
-    "(5 % quantile 12.7), so a 34 % rise passes as steady (docs/validation.md, Session 11)",
-)
-def test_a_window_rising_by_a_third_is_drifting():
-    # the window a hopper run at 8 housing diameters of head was accepted on (seed 004's 10 mm
-    # clearance, quick, seed 0): mass flow per revolution, kg/s, with the holdup still rising
-    assert trend_drifting(np.array([1.256657, 1.531967, 1.678503]))
+def test_one_degree_of_freedom_cannot_reject_a_rise_of_a_third():
+    # why the mass balance is needed: the window a hopper run at 8 housing diameters of head was
+    # accepted on (seed 004's 10 mm clearance, quick, seed 0), mass flow per revolution in kg/s,
+    # passes the trend test (t = 5.7 against the 5 % quantile 12.7 at one degree of freedom)
+    assert not trend_drifting(np.array([1.256657, 1.531967, 1.678503]))
+
+
+def test_a_hold_up_growing_against_the_throughput_is_accumulating():
+    # the same run's hold-up, kg per revolution mean, grew 0.22 kg a revolution while
+    # 0.45 kg a revolution passed the section (0.3 s revolutions)
+    holdup = np.array([2.852851, 3.104606, 3.290336])
+    conveyed = np.array([1.256657, 1.531967, 1.678503]) * 0.3
+    assert accumulating(holdup, conveyed)
+    # the balance is a ratio: the same growth against 20 times the throughput (a growth of
+    # 2.4 % of it) is within the tolerance
+    assert not accumulating(holdup, 20.0 * conveyed)
+
+
+def test_a_balanced_hold_up_is_not_accumulating_and_nothing_conveyed_has_no_scale():
+    rng = np.random.default_rng(7)
+    conveyed = np.full(4, 0.5)
+    holdup = 3.0 + rng.normal(0, 1e-4, 4)
+    assert not accumulating(holdup, conveyed)
+    assert accumulating(holdup + 2.0 * ACCUMULATION_TOLERANCE * 0.5 * np.arange(4), conveyed)
+    assert not accumulating(holdup + np.arange(4), np.zeros(4))
