@@ -123,3 +123,20 @@ def test_a_balanced_hold_up_is_not_accumulating_and_nothing_conveyed_has_no_scal
     assert not accumulating(holdup, conveyed)
     assert accumulating(holdup + 2.0 * ACCUMULATION_TOLERANCE * 0.5 * np.arange(4), conveyed)
     assert not accumulating(holdup + np.arange(4), np.zeros(4))
+
+
+def test_a_steady_hold_up_is_rarely_taken_for_accumulation():
+    # revolutions 8-13 of a 14-revolution hopper run (seed 004's 10 mm clearance, quick, 2 D of
+    # head, seed 0): hold-up 3.517 kg with a revolution-to-revolution sd of 0.0086 kg (0.0039
+    # about its trend), 0.559 kg conveyed per revolution. On three-revolution windows the
+    # tolerance is 2.8 standard errors of the slope: about 0.6 % of stationary windows are
+    # flagged (binomial sd 0.12 % at 4000 trials).
+    rng = np.random.default_rng(11)
+    trials = 4000
+    conveyed = np.full(3, 0.559)
+    flagged = sum(accumulating(3.517 + rng.normal(0, 0.0086, 3), conveyed) for _ in range(trials))
+    assert flagged / trials < 0.015
+    # and a hold-up still filling at 5 % of the throughput a revolution is caught on most
+    growing = 3.517 + 0.05 * 0.559 * np.arange(3)
+    caught = sum(accumulating(growing + rng.normal(0, 0.0086, 3), conveyed) for _ in range(trials))
+    assert caught / trials > 0.9
