@@ -187,7 +187,7 @@ _QUICK = Fidelity(
     shear_modulus=None,
     rayleigh_fraction=0.2,
     min_revolutions=4,
-    max_revolutions=8,
+    max_revolutions=12,
     window_revolutions=3,
     max_simulated_time=30.0,
     samples_per_revolution=60,
@@ -198,10 +198,12 @@ _QUICK = Fidelity(
     min_diameters_per_pitch=6.0,
 )
 
-#: The presets (rules in the module docstring). smoke and quick are set for their time budgets
-#: (benchmarks/README.md, "Conveyor"); fine puts parcels into the flight-housing gap wherever
-#: that costs at most ``max_particles`` (about 15 min per seed 004 point on 2 cores); paper
-#: keeps the material's own particles.
+#: The presets (rules in the module docstring). smoke is set for its time budget
+#: (benchmarks/README.md, "Conveyor"); quick and fine run up to 12 revolutions, because a
+#: hopper-fed screw takes 6-8 to fill (docs/validation.md, "Session 12"); fine puts parcels into
+#: the flight-housing gap wherever that costs at most ``max_particles`` (about 15 min per seed
+#: 004 point on 2 cores at 6 revolutions, up to twice that at 12); paper keeps the material's
+#: own particles.
 PRESETS: dict[str, Fidelity] = {
     "smoke": Fidelity(
         name="smoke",
@@ -224,7 +226,6 @@ PRESETS: dict[str, Fidelity] = {
         _QUICK,
         name="fine",
         diameters_across=4.0,
-        max_revolutions=6,
         clearance_fraction=0.8,
         max_particles=20000,
     ),
