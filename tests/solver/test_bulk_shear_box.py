@@ -172,7 +172,10 @@ def assert_no_cohesion(res: ShearBoxResult):
 #: is there, not resolved with three normal stresses in a box ten grains wide. Before, with the
 #: walls' reaction and 6 mm travel: 23.9 +- 0.3 against 24.9 +- 2.1. Rolling friction 0.05
 #: gives 29.2 +- 1.8 deg against the limestone's 26.8 +- 1.5 at 0.4: the other way round, 1.0
-#: combined standard error (see docs/validation.md).
+#: combined standard error (see docs/validation.md). Seeds 1 and 2 (dabb466), locus through
+#: the origin: rolling friction 0.05 is above the limestone at both (31.8 / 32.6 deg against
+#: 31.1 / 27.7); it consolidates denser and dilates, and 15 mm of travel does not reach the
+#: critical state, so the box compares two densities, not two critical-state frictions.
 KNOWN_BIAS = pytest.mark.xfail(
     reason="the box does not resolve the friction trends at 2 standard errors yet",
     strict=False,
