@@ -200,7 +200,7 @@ _QUICK = Fidelity(
 
 #: The presets (rules in the module docstring). smoke is set for its time budget
 #: (benchmarks/README.md, "Conveyor"); quick and fine run up to 12 revolutions, because a
-#: hopper-fed screw takes 6-8 to fill (docs/validation.md, "Session 12"); fine puts parcels into
+#: hopper-fed screw takes about 8 to fill (docs/validation.md, "Session 12"); fine puts parcels into
 #: the flight-housing gap wherever that costs at most ``max_particles`` (about 15 min per seed
 #: 004 point on 2 cores at 6 revolutions, up to twice that at 12); paper keeps the material's
 #: own particles.

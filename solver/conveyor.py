@@ -12,8 +12,7 @@ Modes
     density of the material, as under a full hopper) or fed at ``feed_rate``, between a feed-end
     plate at x = 0 and the open outlet at x = length, where particles whose centre passes the
     screw's end are deleted and counted; gravity is turned by ``inclination_deg``. The conveyor
-    starts filled to ``fill_level`` (default ``FULL_MODE_INITIAL_FILL``, ``HOPPER_INITIAL_FILL``
-    under a hopper) to shorten the start-up;
+    starts filled to ``fill_level`` (default ``FULL_MODE_INITIAL_FILL``) to shorten the start-up;
     the inlet then sets the steady fill. Mass flow is the signed mass through the control
     section one pitch before the outlet. Mass is conserved
     exactly: inserted = in the domain + deleted at the outlet (counted in the result).
@@ -32,8 +31,7 @@ per screw revolution; the start-up transient is cut by MSER truncation of those 
 (:mod:`solver._steady_state`; the windowed means stop drifting, and in full mode the hold-up no
 longer grows or shrinks by more than 3 % of the mass conveyed per revolution), every response is
 averaged over the common steady window and its standard error is the batch-means error. When the
-duration runs
-out first, ``steady`` is False and a RuntimeWarning says so.
+duration runs out first, ``steady`` is False and a RuntimeWarning says so.
 
 Signs: ``torque`` is the drive torque about the screw axis, ``power = torque * omega`` the drive
 power (both positive when the screw does work on the material).
@@ -86,12 +84,6 @@ FILL_SHORTFALL_WARNING = 0.9
 #: overcome (a 1 m run at fill 1 jammed coarse, soft particles to 20 % overlap); 0.45 leaves a
 #: free surface and is near the steady fill of a flooded horizontal screw.
 FULL_MODE_INITIAL_FILL = 0.45
-
-#: Initial fill under a hopper (inlet "hopper", no fill_level given). A hopper-fed screw runs
-#: nearly full: seed 004's 10 mm clearance at quick held 3.52 kg in its 4 pitches once steady.
-#: From 0.45 (2.23 kg) the hold-up took 8 revolutions to get there, from 0.9 (3.05 kg placed,
-#: the coarse lattice does not reach more) 6 (docs/validation.md, "Session 12").
-HOPPER_INITIAL_FILL = 0.9
 
 #: Wall contacts one particle may have at once with a hopper: in a corner where a side wall,
 #: a ledge, an end wall and the tube's edge meet a coarse particle touches up to six features.
@@ -439,8 +431,7 @@ def simulate_conveyor(
         Screw speed, rev/min, > 0 (the screw turns in the sense that conveys towards +x).
     fill_level : float, optional
         Fraction of the free volume filled with bulk material, in (0, 1]. Required in periodic
-        mode; in full mode the initial fill (default ``FULL_MODE_INITIAL_FILL`` = 0.45, under
-        a hopper ``HOPPER_INITIAL_FILL`` = 0.9).
+        mode; in full mode the initial fill (default ``FULL_MODE_INITIAL_FILL`` = 0.45).
     mode : {"periodic", "full"}
     fidelity : {"smoke", "quick", "fine", "paper"} or screwdoe.solver._fidelity.Fidelity
         Preset of coarse graining, stiffness, time step, duration and averaging
@@ -515,8 +506,6 @@ def simulate_conveyor(
     inlet, hopper = check_inlet_inputs(
         conveyor, material, speed, preset, mode, feed_rate, inlet, hopper
     )
-    if fill_level is None and inlet == "hopper":
-        fill = HOPPER_INITIAL_FILL
     run = _ConveyorRun(
         conveyor, material, speed, fill, mode, preset, int(seed), duration, feed_rate,
         int(pitches), tags, progress, inlet, hopper, bool(hopper_refill),

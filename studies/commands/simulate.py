@@ -47,7 +47,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--fill",
         default=None,
         metavar="F",
-        help="fill level in (0, 1] of the free volume (periodic: required; full: initial, 0.8)",
+        help="fill level in (0, 1] of the free volume (periodic: required; full: initial, 0.45)",
     )
     parser.add_argument(
         "--feed-rate", default=None, metavar="KG_S", help="full mode: feed rate (default flooded)"
