@@ -111,7 +111,7 @@ def _sigterm_as_interrupt():
 
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the `screwdoe` console script; returns the exit status (2 for refused
-    input, 130 after an interrupt, 143 after SIGTERM)."""
+    input, 1 for a simulation that failed, 130 after an interrupt, 143 after SIGTERM)."""
     with _sigterm_as_interrupt():
         return _main(argv)
 
@@ -136,6 +136,20 @@ def _main(argv: list[str] | None) -> int:
     except KeyboardInterrupt as exc:
         print("screwdoe: interrupted; finished work is kept", file=sys.stderr)
         return 143 if isinstance(exc, Terminated) else 130
+    except Exception as exc:
+        if not _is_simulation_failure(exc):
+            raise
+        print(f"screwdoe: simulation failed: {_one_line(exc)}", file=sys.stderr)
+        return 1
+
+
+def _is_simulation_failure(exc: BaseException) -> bool:
+    """Whether `exc` is the engine's SimulationError (a run that cannot go on: a jam, an
+    overlap past its limit). Looked up only if the engine was imported: the CLI's other
+    commands do not load it."""
+    module = sys.modules.get("screwdoe.solver._simulation")
+    error = getattr(module, "SimulationError", None)
+    return error is not None and isinstance(exc, error)
 
 
 def _one_line(exc: BaseException) -> str:

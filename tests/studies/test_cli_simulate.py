@@ -106,3 +106,29 @@ def test_simulation_warnings_are_one_line_each(capsys):
     assert any("no steady state" in line for line in lines)
     assert "RuntimeWarning" not in err and "simulate_conveyor(" not in err
     assert len(lines) == len(set(lines))  # each message once
+
+
+def test_a_failed_simulation_is_one_line_and_status_1(capsys, monkeypatch):
+    # the engine's own error, as a jam raises it (the message is the engine's, first line kept)
+    from screwdoe import solver
+    from screwdoe.solver import SimulationError
+
+    def jam(*args, **kwargs):
+        raise SimulationError("largest overlap 45.00% of the radius passed the limit 45%\nmore")
+
+    monkeypatch.setattr(solver, "simulate_conveyor", jam)
+    assert main(ARGS) == 1
+    err = capsys.readouterr().err
+    first = "largest overlap 45.00% of the radius passed the limit 45%"
+    assert err == f"screwdoe: simulation failed: {first}\n"
+
+
+def test_other_errors_are_not_taken_for_a_failed_simulation(monkeypatch):
+    from screwdoe import solver
+
+    def broken(*args, **kwargs):
+        raise RuntimeError("a defect")
+
+    monkeypatch.setattr(solver, "simulate_conveyor", broken)
+    with pytest.raises(RuntimeError, match="a defect"):
+        main(ARGS)
