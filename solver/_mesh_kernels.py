@@ -8,12 +8,18 @@ triangles of all meshes (``screwdoe.solver._triangles.MeshArrays``), a raw-conta
 the number of meshes. Parallel regions take its four flat parts as separate arguments (numba's
 parfors take flat tuples only).
 
-Per step and chunk of particles, :func:`mesh_walls_chunk` moves the chunk's centres into each
-mesh's body frame (rotation about the mesh origin by its current angle; the bins are never
-rebuilt under rigid rotation), selects the contacts with `solver._triangles.contacts_kernel`
-(one contact per touched feature), rotates normals back to the world frame and feeds each
-contact to the same `solver._walls.wall_contact_detail` as planes (same law, history slot keyed
-by (wall, triangle, feature)), with the wall velocity omega x r at the contact point. A contact
+At every neighbour-list rebuild :func:`build_mesh_lists` lists, for each particle and mesh, the
+triangles (and periodic images) within contact + ``list_skin`` of the rebuild's positions in the
+mesh's body frame, found through the mesh's bins (built for that reach, never rebuilt under
+rigid rotation). A list stays complete while the particle's displacement plus the mesh's rotation
+times the largest axis distance stays below the margin (:func:`mesh_lists_expired`, checked
+after every drift; the stepping loop then asks for a rebuild). Per step and chunk of particles,
+:func:`mesh_walls_chunk` moves the centres of the particles with list entries into each mesh's
+body frame (rotation about the mesh origin by its current angle), selects their contacts from
+those entries with `solver._triangles.list_contacts_kernel` (one contact per touched feature; the
+same contacts as the bins' cell walk of `contacts_kernel`), rotates normals back to the world
+frame and feeds each contact to the same `solver._walls.wall_contact_detail` as planes (same
+law, history slot keyed by (wall, triangle, feature)), with the wall velocity omega x r at the contact point. A contact
 whose key changes (a sliding contact crossing a convex or shallow concave edge) takes over the
 history of the vanished contact on a touching triangle. Per-triangle work, impulse and moment
 (body frame) and contact counts go through `solver._wall_fields.accumulate_wall_contact` into
@@ -26,11 +32,11 @@ from __future__ import annotations
 from collections import namedtuple
 
 import numpy as np
-from numba import njit
+from numba import njit, prange
 
 from ._law import HIST_WIDTH
 from ._mesh_bins import MeshGrid, axis_rotation
-from ._triangles import _touch, contacts_kernel
+from ._triangles import _closest_point_xyz, _touch, contacts_kernel, list_contacts_kernel
 from ._wall_fields import accumulate_wall_contact
 from ._walls import KEY_STRIDE, wall_contact_detail
 
@@ -64,8 +70,19 @@ MeshSet = namedtuple(
         "block_rad",  # (T * MESH_BLOCK,) float scratch: their radii, m
         "block_idx",  # (T * MESH_BLOCK,) int64 scratch: their particle indices
         "counts",  # (T * MESH_BLOCK,) int64 scratch
+        "block_lo",  # (T * MESH_BLOCK,) int64 scratch: first list entry of each row
+        "block_hi",  # (T * MESH_BLOCK,) int64 scratch: one past its last list entry
         "capacity",  # (1,) int64: raw-contact slots per particle
         "contact_range",  # (1,) float: largest cohesive interaction range (gap), m
+        # neighbour lists (build_mesh_lists): the triangles within reach of each particle
+        "list_ptr",  # (nm * (n + 1),) int64: particle i's entries for mesh m are
+        # list_ptr[m * (n + 1) + i] .. list_ptr[m * (n + 1) + i + 1] - 1
+        "list_tri",  # (k,) int64: global triangle ids
+        "list_shift",  # (k,) int64: periodic image of the entry, in whole periods
+        "list_n",  # (1,) int64: particles the lists were built for (-1: none built)
+        "list_angle",  # (nm,) float: each mesh's angle when they were built, rad
+        "list_skin",  # (1,) float: the lists' distance margin beyond contact, m
+        "list_rho",  # (nm,) float: largest distance from the axis of a listed centre, m
     ],
 )
 
@@ -111,11 +128,10 @@ def _mesh_grid(ms, m):
 
 
 @njit(cache=True)
-def _block_to_body(ms, m, pos, rad, b0, b1, s_lo, wkey, whist, n_slots, base_key):
+def _block_to_body(ms, m, pos, rad, b0, b1, s_lo):
     """Centres b0 .. b1 - 1 in mesh m's body frame that fall inside its grid box, compacted
     into scratch rows s_lo onwards (``block_idx`` maps a row to its particle). Returns the
-    number of rows. A particle outside the grid box touches no triangle of the mesh: its
-    history slots of this wall (keys base_key ..) are freed."""
+    number of rows."""
     ox, oy, oz = ms.origin[m, 0], ms.origin[m, 1], ms.origin[m, 2]
     rot = ms.rot[m]
     body = ms.body_pos
@@ -128,23 +144,10 @@ def _block_to_body(ms, m, pos, rad, b0, b1, s_lo, wkey, whist, n_slots, base_key
     axis = ms.paxis[m]
     r = s_lo
     for i in range(b0, b1):
-        if moving:
-            dx, dy, dz = pos[i, 0] - ox, pos[i, 1] - oy, pos[i, 2] - oz
-            x = ox + rot[0, 0] * dx + rot[1, 0] * dy + rot[2, 0] * dz
-            y = oy + rot[0, 1] * dx + rot[1, 1] * dy + rot[2, 1] * dz
-            z = oz + rot[0, 2] * dx + rot[1, 2] * dy + rot[2, 2] * dz
-        else:
-            x, y, z = pos[i, 0], pos[i, 1], pos[i, 2]
+        x, y, z = _to_body(ms, m, rot, moving, ox, oy, oz, pos[i, 0], pos[i, 1], pos[i, 2])
         # the grid box test; along a periodic axis the images are looked up by the kernel
         out = (axis != 0 and (x < lx or x >= hx)) or (axis != 1 and (y < ly or y >= hy))
         if out or (axis != 2 and (z < lz or z >= hz)):
-            base = i * n_slots
-            for s in range(n_slots):
-                k = wkey[base + s]
-                if k >= base_key and k < base_key + KEY_STRIDE:
-                    wkey[base + s] = -1
-                    for c in range(HIST_WIDTH):
-                        whist[base + s, c] = 0.0
             continue
         body[r, 0] = x
         body[r, 1] = y
@@ -153,6 +156,182 @@ def _block_to_body(ms, m, pos, rad, b0, b1, s_lo, wkey, whist, n_slots, base_key
         ms.block_idx[r] = i
         r += 1
     return r - s_lo
+
+
+@njit(cache=True, inline="always")
+def _to_body(ms, m, rot, moving, ox, oy, oz, px, py, pz):
+    """World point (px, py, pz) in mesh m's body frame (rot: its body -> world rotation)."""
+    if not moving:
+        return px, py, pz
+    dx, dy, dz = px - ox, py - oy, pz - oz
+    x = ox + rot[0, 0] * dx + rot[1, 0] * dy + rot[2, 0] * dz
+    y = oy + rot[0, 1] * dx + rot[1, 1] * dy + rot[2, 1] * dz
+    z = oz + rot[0, 2] * dx + rot[1, 2] * dy + rot[2, 2] * dz
+    return x, y, z
+
+
+@njit(cache=True)
+def _listed_to_body(ms, m, pos, rad, b0, b1, s_lo):
+    """As `_block_to_body` for the particles b0 .. b1 - 1 that have neighbour-list entries for
+    mesh m; ``block_lo`` / ``block_hi`` get each row's entries. Returns the number of rows."""
+    ox, oy, oz = ms.origin[m, 0], ms.origin[m, 1], ms.origin[m, 2]
+    rot = ms.rot[m]
+    moving = ms.moving[m] != 0
+    base = m * (ms.list_n[0] + 1)
+    ptr = ms.list_ptr
+    body = ms.body_pos
+    r = s_lo
+    for i in range(b0, b1):
+        e0 = ptr[base + i]
+        e1 = ptr[base + i + 1]
+        if e0 == e1:
+            continue
+        x, y, z = _to_body(ms, m, rot, moving, ox, oy, oz, pos[i, 0], pos[i, 1], pos[i, 2])
+        body[r, 0] = x
+        body[r, 1] = y
+        body[r, 2] = z
+        ms.block_rad[r] = rad[i] + ms.contact_range[0]  # cohesion acts across a small gap
+        ms.block_idx[r] = i
+        ms.block_lo[r] = e0
+        ms.block_hi[r] = e1
+        r += 1
+    return r - s_lo
+
+
+@njit(cache=True, parallel=True)
+def _list_pass(ms, mesh, pos, rad, ptr, list_tri, list_shift, write, wkey, whist, n_slots):
+    """One pass of `build_mesh_lists` over every particle (prange): count each particle's
+    entries per mesh into ptr[m * (n + 1) + i + 1] (``write`` False), or write them from
+    ptr[m * (n + 1) + i] on (``write`` True, only where the count was not 0). An entry is a
+    triangle (and periodic image) whose closest point lies within rad + contact range +
+    ``ms.list_skin`` of the centre, found by walking the centre's grid cell of each image in the
+    order `contacts_kernel` walks them. The counting pass frees the wall history slots of the
+    mesh's wall held by a particle with no entry: it touches none of its triangles until the
+    lists are built again."""
+    n = pos.shape[0]
+    nm = ms.wall.shape[0]
+    corners = mesh.corners
+    normals = mesh.normals
+    bound = mesh.bound
+    cell_ptr_all = ms.cell_ptr
+    cell_tri = ms.cell_tri
+    extra = ms.contact_range[0] + ms.list_skin[0]
+    for i in prange(n):
+        for m in range(nm):
+            ox, oy, oz = ms.origin[m, 0], ms.origin[m, 1], ms.origin[m, 2]
+            moving = ms.moving[m] != 0
+            cx0, cy0, cz0 = _to_body(ms, m, ms.rot[m], moving, ox, oy, oz,
+                                     pos[i, 0], pos[i, 1], pos[i, 2])  # fmt: skip
+            radius = rad[i] + extra
+            slot = m * (n + 1) + i
+            if write and ptr[slot] == ptr[slot + 1]:
+                continue
+            at = ptr[slot] if write else 0
+            count = 0
+            h_cell = ms.grid_h[m]
+            inv_h = 1.0 / h_cell
+            lo = ms.grid_lo[m]
+            dims = ms.grid_dims[m]
+            c0 = ms.cell_off[m]
+            axis = ms.paxis[m]
+            period = ms.phi[m] - ms.plo[m]
+            n_images = 1 if axis < 0 else 3
+            first = 0
+            if axis >= 0:
+                c_axis = cx0 if axis == 0 else (cy0 if axis == 1 else cz0)
+                first = -int(np.floor((c_axis - ms.plo[m]) / period)) - 1
+            for k in range(n_images):
+                image = first + k if n_images == 3 else 0
+                shift = image * period if n_images == 3 else 0.0
+                px = cx0 + (shift if axis == 0 else 0.0)
+                py = cy0 + (shift if axis == 1 else 0.0)
+                pz = cz0 + (shift if axis == 2 else 0.0)
+                ix = int(np.floor((px - lo[0]) * inv_h))
+                iy = int(np.floor((py - lo[1]) * inv_h))
+                iz = int(np.floor((pz - lo[2]) * inv_h))
+                if ix < 0 or iy < 0 or iz < 0 or ix >= dims[0] or iy >= dims[1] or iz >= dims[2]:
+                    continue
+                cell = c0 + (ix * dims[1] + iy) * dims[2] + iz
+                for s in range(cell_ptr_all[cell], cell_ptr_all[cell + 1]):
+                    tri = cell_tri[s]
+                    nx, ny, nz = normals[tri, 0], normals[tri, 1], normals[tri, 2]
+                    ax, ay, az = corners[tri, 0, 0], corners[tri, 0, 1], corners[tri, 0, 2]
+                    if abs((px - ax) * nx + (py - ay) * ny + (pz - az) * nz) >= radius:
+                        continue
+                    bx, by, bz = px - bound[tri, 0], py - bound[tri, 1], pz - bound[tri, 2]
+                    far = radius + bound[tri, 3]
+                    if bx * bx + by * by + bz * bz >= far * far:
+                        continue
+                    qx, qy, qz, _ = _closest_point_xyz(
+                        px, py, pz, ax, ay, az,
+                        corners[tri, 1, 0], corners[tri, 1, 1], corners[tri, 1, 2],
+                        corners[tri, 2, 0], corners[tri, 2, 1], corners[tri, 2, 2],
+                        nx, ny, nz, 0.0,
+                    )  # fmt: skip
+                    dx, dy, dz = px - qx, py - qy, pz - qz
+                    if dx * dx + dy * dy + dz * dz >= radius * radius:
+                        continue
+                    if write:
+                        list_tri[at + count] = tri
+                        list_shift[at + count] = image
+                    count += 1
+            if write:
+                continue
+            ptr[slot + 1] = count
+            if count == 0:
+                base = i * n_slots
+                lo_key = ms.wall[m] * KEY_STRIDE
+                for s in range(n_slots):
+                    k = wkey[base + s]
+                    if k >= lo_key and k < lo_key + KEY_STRIDE:
+                        wkey[base + s] = -1
+                        for c in range(HIST_WIDTH):
+                            whist[base + s, c] = 0.0
+
+
+def build_mesh_lists(ms, mesh, xref, rad, wkey, whist, n_slots):
+    """The meshes' neighbour lists for centres ``xref`` (n, 3) (the positions the neighbour
+    list's displacement is measured from) at the meshes' current angles: a new `MeshSet` with
+    list_ptr, list_tri, list_shift, list_n and list_angle set. Every triangle a particle can
+    touch while `mesh_lists_expired` is False is in its list. Wall history slots of particles
+    with no entry for a mesh are freed."""
+    n = xref.shape[0]
+    nm = ms.wall.shape[0]
+    ptr = np.zeros(nm * (n + 1), np.int64)
+    none = np.zeros(0, np.int64)
+    _list_pass(ms, mesh, xref, rad, ptr, none, none, False, wkey, whist, n_slots)
+    offsets = np.zeros(nm * (n + 1), np.int64)
+    total = 0
+    for m in range(nm):
+        row = ptr[m * (n + 1) + 1 : (m + 1) * (n + 1)]
+        offsets[m * (n + 1)] = total
+        offsets[m * (n + 1) + 1 : (m + 1) * (n + 1)] = total + np.cumsum(row)
+        total += int(row.sum())
+    list_tri = np.empty(total, np.int64)
+    list_shift = np.empty(total, np.int64)
+    _list_pass(ms, mesh, xref, rad, offsets, list_tri, list_shift, True, wkey, whist, n_slots)
+    out = ms._replace(list_ptr=offsets, list_tri=list_tri, list_shift=list_shift)
+    out.list_n[0] = n
+    out.list_angle[:] = ms.angle
+    return out
+
+
+@njit(cache=True)
+def mesh_lists_expired(ms, disp2_max):
+    """True when a particle may have come within contact of a triangle missing from its list:
+    its body-frame displacement since the build, at most the world displacement (``disp2_max``,
+    the largest squared one, m2) plus the mesh's rotation since then times ``list_rho``, may
+    have reached ``list_skin``."""
+    nm = ms.wall.shape[0]
+    if nm == 0:
+        return False
+    d = np.sqrt(disp2_max)
+    skin = ms.list_skin[0]
+    for m in range(nm):
+        turn = abs(ms.angle[m] - ms.list_angle[m]) if ms.moving[m] != 0 else 0.0
+        if d + turn * ms.list_rho[m] >= skin:
+            return True
+    return False
 
 
 @njit(cache=True)
@@ -197,9 +376,10 @@ def mesh_walls_chunk(rolling, cohesion, prm, walls, ms, mesh, out, fields, state
         wx, wy, wz = womg[w, 0], womg[w, 1], womg[w, 2]
         for b0 in range(lo, hi, block):
             b1 = min(hi, b0 + block)
-            rows = _block_to_body(ms, m, pos, rad, b0, b1, s_lo, wkey, whist, n_slots, base_key)
-            contacts_kernel(ms.body_pos, ms.block_rad, s_lo, s_lo + rows, grid, mesh, out,
-                            cap, counts)  # fmt: skip
+            rows = _listed_to_body(ms, m, pos, rad, b0, b1, s_lo)
+            list_contacts_kernel(ms.body_pos, ms.block_rad, s_lo, s_lo + rows, grid, mesh, out,
+                                 cap, counts, ms.block_lo, ms.block_hi, ms.list_tri,
+                                 ms.list_shift)  # fmt: skip
             for r in range(s_lo, s_lo + rows):
                 i = ms.block_idx[r]
                 count = counts[r]
@@ -316,13 +496,11 @@ def mesh_overlap_ratios(mesh_walls, pos, rad, best):
     block = ms.body_pos.shape[0] // max(ms.n_chunks[0], 1)
     cap = ms.capacity[0]
     n = pos.shape[0]
-    no_key = np.zeros(0, np.int64)
-    no_hist = np.zeros((0, HIST_WIDTH))
     for m in range(ms.wall.shape[0]):
         grid = _mesh_grid(ms, m)
         for b0 in range(0, n, block):
             b1 = min(n, b0 + block)
-            rows = _block_to_body(ms, m, pos, rad, b0, b1, 0, no_key, no_hist, 0, 0)
+            rows = _block_to_body(ms, m, pos, rad, b0, b1, 0)
             contacts_kernel(ms.body_pos, ms.block_rad, 0, rows, grid, mesh_walls.triangles,
                             mesh_walls.hits, cap, ms.counts)  # fmt: skip
             for r in range(rows):

@@ -3,8 +3,9 @@
 :class:`Meshes` is the component the simulation owns: one record per mesh wall (topology,
 rotation axis and speed, wear parameters, bins in the body frame, current angle), the kernel
 data it assembles from them (``solver._mesh_kernels.MeshWalls``: reassembled only when meshes,
-the thread count or the particle reach change), the per-thread field buffers with their
-averaging windows, and the mesh files of the VTK output. The simulation hands it what it needs
+the thread count or the particle reach change), the meshes' neighbour lists (built at every
+neighbour-list rebuild), the per-thread field buffers with their averaging windows, and the mesh
+files of the VTK output. The simulation hands it what it needs
 at each hook (particle radii, time, thread count, the wall table whose angular velocities it
 sets); it reads nothing of the simulation itself. The compiled kernels are in
 ``screwdoe.solver._mesh_kernels``.
@@ -20,7 +21,7 @@ import numpy as np
 
 from . import config
 from ._mesh_bins import MeshBins, axis_rotation
-from ._mesh_kernels import MeshSet, MeshWalls, mesh_overlap_ratios
+from ._mesh_kernels import MeshSet, MeshWalls, build_mesh_lists, mesh_overlap_ratios
 from ._triangles import MeshArrays, MeshTopology, new_contact_buffer
 from ._wall_fields import WallFieldBuffers, new_wall_field_buffers, wall_fields_frame
 
@@ -107,6 +108,17 @@ class _MeshSpec:
     angle: float = 0.0
 
 
+def _axis_distance(spec) -> float:
+    """Largest distance from the rotation axis of a point within the bins' reach of the mesh,
+    m (0 for a static mesh): how far a rotation of one radian can move such a point."""
+    if not spec.moving:
+        return 0.0
+    rel = spec.topology.vertices - spec.origin
+    along = rel @ spec.axis
+    radial = np.sqrt(np.maximum(np.einsum("ij,ij->i", rel, rel) - along * along, 0.0))
+    return float(radial.max(initial=0.0)) + spec.bins.reach
+
+
 def _omega_of(spec, t):
     if callable(spec.omega):
         value = float(spec.omega(t))
@@ -134,6 +146,7 @@ class Meshes:
         self._data: MeshWalls | None = None
         self.fields: WallFieldBuffers | None = None
         self.field_t0: list[float] = []
+        self.list_skin = 0.0  # m: the neighbour lists' margin beyond contact
 
     # ---------------------------------------------------------- kernel data
     def data(self, walls, radii, range_extra, time) -> MeshWalls:
@@ -143,15 +156,40 @@ class Meshes:
             self.assemble(walls, radii, range_extra, time)
         return self._data
 
-    def on_rebuild(self, n_threads, walls, radii, range_extra, time):
-        """Reassemble only if meshes, threads or the particle reach changed."""
+    def on_rebuild(self, n_threads, walls, radii, range_extra, time, skin, lists):
+        """At a neighbour-list rebuild: reassemble only if meshes, threads, the particle reach
+        or the skin changed, then build the neighbour lists.
+
+        ``skin`` (m) is the neighbour list's; the meshes' lists reach
+        ``config.MESH_LIST_SKIN_FACTOR`` times it beyond contact. ``lists`` is
+        (xref, rad, wall_history): the positions the displacement is measured from (n, 3), the
+        particle radii (n,) and the engine's ``WallHistory`` (slots of particles that can touch
+        no triangle of a mesh are freed).
+        """
         self.alloc_fields(n_threads)
         ms = None if self._data is None else self._data.meshes
+        list_skin = config.MESH_LIST_SKIN_FACTOR * skin
         r_max = float(radii.max()) if radii.size else 0.0
-        r_max += range_extra
+        r_max += range_extra + list_skin
         stale = ms is None or ms.n_chunks[0] != n_threads or ms.contact_range[0] != range_extra
+        stale = stale or ms.list_skin[0] != list_skin
+        self.list_skin = list_skin
         if stale or (ms.reach.size and ms.reach.min() < r_max):
             self.assemble(walls, radii, range_extra, time)
+        self.build_lists(*lists)
+
+    def build_lists(self, xref, rad, wall_history):
+        """The neighbour lists of every mesh for centres ``xref`` (see `on_rebuild`)."""
+        if self._data is None or not self.specs:
+            return
+        n_slots = wall_history.key.shape[0] // max(xref.shape[0], 1)
+        ms = build_mesh_lists(self._data.meshes, self._data.triangles, xref, rad,
+                              wall_history.key, wall_history.hist, n_slots)  # fmt: skip
+        self._data = self._data._replace(meshes=ms)
+
+    def lists_built_for(self, n) -> bool:
+        """Whether the neighbour lists in the kernel data are those of ``n`` particles."""
+        return self._data is None or not self.specs or self._data.meshes.list_n[0] == n
 
     def before_advance(self, nsteps, dt, time, walls):
         """Speed tables of callable angular velocities for the next ``nsteps`` steps."""
@@ -214,10 +252,10 @@ class Meshes:
         """
         r_max = float(radii.max()) if radii.shape[0] else 0.0
         r_max += float(range_extra)
-        reach_needed = r_max * (1.0 + config.MESH_REACH_MARGIN)
+        reach_needed = r_max * (1.0 + config.MESH_REACH_MARGIN) + self.list_skin
         specs = self.specs
         for spec in specs:
-            if spec.bins is None or spec.bins.reach < r_max:
+            if spec.bins is None or spec.bins.reach < r_max + self.list_skin:
                 spec.bins = MeshBins(spec.topology, max(reach_needed, 1e-12))
         nm = len(specs)
         tri_lo = np.zeros(nm + 1, np.int64)
@@ -267,8 +305,17 @@ class Meshes:
             block_rad=np.zeros(rows),
             block_idx=np.zeros(rows, np.int64),
             counts=np.zeros(rows, np.int64),
+            block_lo=np.zeros(rows, np.int64),
+            block_hi=np.zeros(rows, np.int64),
             capacity=np.array([cap], np.int64),
             contact_range=np.array([float(range_extra)]),
+            list_ptr=np.zeros(nm, np.int64),
+            list_tri=np.zeros(0, np.int64),
+            list_shift=np.zeros(0, np.int64),
+            list_n=np.array([-1], np.int64),
+            list_angle=np.zeros(nm),
+            list_skin=np.array([self.list_skin]),
+            list_rho=np.array([_axis_distance(s) for s in specs], float),
         )
         self._data = MeshWalls(
             meshes=meshes,

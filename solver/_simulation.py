@@ -995,8 +995,9 @@ class Simulation:
         spill_base, in_start, in_row = _step.spill_layout(self._start, self._nbr, self._bounds)
         spill = np.zeros((in_row.shape[0], 6))
         self._bufs = _step.ForceBuffers(fb, tb, *wb, spill, spill_base, in_start, in_row)
+        lists = (self._xref, self._rad, WallHistory(self._wkey, self._whist))
         self._meshes.on_rebuild(t, self._wall_table, self._reach_radii(), self._range_extra,
-                                self.time)  # fmt: skip
+                                self.time, self._skin, lists)  # fmt: skip
 
     def _overlaps(self, mask):
         """The largest overlaps of the particles in ``mask`` (engine order): a list of
@@ -1060,6 +1061,15 @@ class Simulation:
         return self._meshes.data(self._wall_table, self._reach_radii(), self._range_extra,
                                  self.time)  # fmt: skip
 
+    def _stepping_mesh_data(self):
+        """The mesh kernel data with neighbour lists of the current particles (built from the
+        rebuild's positions if the data were reassembled since, e.g. for a new thread count)."""
+        data = self._mesh_data()
+        if not self._meshes.lists_built_for(self._pos.shape[0]):
+            self._meshes.build_lists(self._xref, self._rad, WallHistory(self._wkey, self._whist))
+            data = self._mesh_data()
+        return data
+
     def _law_kernels(self):
         """(advance, forces) entry points of this law."""
         return _step.KERNELS[self._codes]
@@ -1076,7 +1086,7 @@ class Simulation:
             self._pos, self._vel, self._omg, self._rad, self._mass, self._inertia, self._mat
         )
         nbl = _step.NeighborList(self._start, self._nbr, self._hist)
-        mesh_walls = self._mesh_data()
+        mesh_walls = self._stepping_mesh_data()
         return state, nbl, self._wall_table, mesh_walls, WallHistory(self._wkey, self._whist)
 
     def _forces_only(self, dt):

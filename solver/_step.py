@@ -33,7 +33,7 @@ from ._law import (
     contact_law_dissipation,
     interaction_range,
 )
-from ._mesh_kernels import advance_meshes, mesh_walls_chunk
+from ._mesh_kernels import advance_meshes, mesh_lists_expired, mesh_walls_chunk
 from ._neighbors import min_image
 from ._regions import inside_region
 from ._walls import walls_chunk
@@ -546,7 +546,8 @@ def advance(
     """Advance up to ``nsteps`` velocity-Verlet steps inside one compiled loop.
 
     Stops early, mid-step (after the drift, before the forces), when a particle has moved more
-    than half the skin since the last rebuild (``NEED_REBUILD``), or when the drift that opens
+    than half the skin since the last rebuild or the meshes' neighbour lists may miss a contact
+    (``NEED_REBUILD``; ``solver._mesh_kernels.mesh_lists_expired``), or when the drift that opens
     step ``controls.stop_after`` of this call is done (``INSERT_DUE``: particles are to be
     inserted); the caller rebuilds and calls again with ``resume=True``, which completes that
     step. It also stops there when a particle entered an outlet (``OUTLET_HIT``, checked last:
@@ -585,7 +586,7 @@ def advance(
         kick_drift(state, inv_mass, inv_inertia, frc, trq, xref, bounds, period, dt, out_kind,
                    out_data, exited, surfaces, chunk_disp2, chunk_outlet)  # fmt: skip
         advance_meshes(walls, meshes, 0, dt)
-        if chunk_disp2.max() > half_skin2:
+        if chunk_disp2.max() > half_skin2 or mesh_lists_expired(meshes, chunk_disp2.max()):
             return 0, NEED_REBUILD
         if stop_after == 0:
             return 0, INSERT_DUE
@@ -638,7 +639,7 @@ def advance(
             return s + 1, OVERLAP_LIMIT
         if drift:
             advance_meshes(walls, meshes, s + 1, dt)
-            if chunk_disp2.max() > half_skin2:
+            if chunk_disp2.max() > half_skin2 or mesh_lists_expired(meshes, chunk_disp2.max()):
                 return s + 1, NEED_REBUILD
             if s + 1 == stop_after:
                 return s + 1, INSERT_DUE

@@ -676,6 +676,28 @@ def contacts_kernel(positions, radii, begin, end, grid, mesh, out, capacity, cou
     int
         Total number of contacts (spheres with overflow count 0 here).
     """
+    none = np.zeros(0, np.int64)
+    return _contacts(positions, radii, begin, end, grid, mesh, out, capacity, counts, False,
+                     none, none, none, none)  # fmt: skip
+
+
+@njit(cache=True, error_model="numpy")
+def list_contacts_kernel(positions, radii, begin, end, grid, mesh, out, capacity, counts,
+                         row_lo, row_hi, list_tri, list_shift):  # fmt: skip
+    """`contacts_kernel` with each sphere's candidates from a neighbour list instead of its
+    grid cell: sphere i tests entries row_lo[i] .. row_hi[i] - 1 of ``list_tri`` (triangle ids)
+    and ``list_shift`` (periodic image, in whole periods along ``grid.periodic_axis``; 0 if the
+    mesh is not periodic). With the same candidates in the cell walk's order (by image, then
+    ascending triangle id) it gives the same contacts in the same slots."""
+    return _contacts(positions, radii, begin, end, grid, mesh, out, capacity, counts, True,
+                     row_lo, row_hi, list_tri, list_shift)  # fmt: skip
+
+
+@njit(cache=True, error_model="numpy")
+def _contacts(positions, radii, begin, end, grid, mesh, out, capacity, counts, listed, row_lo,
+              row_hi, list_tri, list_shift):  # fmt: skip
+    """The body of `contacts_kernel` (``listed`` False: candidates from the grid cell of each
+    image) and `list_contacts_kernel` (``listed`` True)."""
     lo = grid.lo
     inv_h = 1.0 / grid.cell_size
     dims = grid.dims
@@ -720,20 +742,33 @@ def contacts_kernel(positions, radii, begin, end, grid, mesh, out, capacity, cou
         if axis >= 0:
             c_axis = cx0 if axis == 0 else (cy0 if axis == 1 else cz0)
             first = -int(np.floor((c_axis - plo) / period)) - 1
-        for m in range(n_images):
+        for m in range(1 if listed else n_images):
             shift = (first + m) * period if n_images == 3 else 0.0
             sx = shift if axis == 0 else 0.0
             sy = shift if axis == 1 else 0.0
             sz = shift if axis == 2 else 0.0
             px, py, pz = cx0 + sx, cy0 + sy, cz0 + sz
-            ix = int(np.floor((px - lo[0]) * inv_h))
-            iy = int(np.floor((py - lo[1]) * inv_h))
-            iz = int(np.floor((pz - lo[2]) * inv_h))
-            if ix < 0 or iy < 0 or iz < 0 or ix >= dims[0] or iy >= dims[1] or iz >= dims[2]:
-                continue
-            cell = (ix * dims[1] + iy) * dims[2] + iz
-            for s in range(cell_ptr[cell], cell_ptr[cell + 1]):
-                tri = cell_tri[s]
+            if listed:
+                s_lo, s_hi = row_lo[i], row_hi[i]
+            else:
+                ix = int(np.floor((px - lo[0]) * inv_h))
+                iy = int(np.floor((py - lo[1]) * inv_h))
+                iz = int(np.floor((pz - lo[2]) * inv_h))
+                if ix < 0 or iy < 0 or iz < 0 or ix >= dims[0] or iy >= dims[1] or iz >= dims[2]:
+                    continue
+                cell = (ix * dims[1] + iy) * dims[2] + iz
+                s_lo, s_hi = cell_ptr[cell], cell_ptr[cell + 1]
+            for s in range(s_lo, s_hi):
+                if listed:
+                    tri = list_tri[s]
+                    if n_images == 3:
+                        shift = list_shift[s] * period
+                        sx = shift if axis == 0 else 0.0
+                        sy = shift if axis == 1 else 0.0
+                        sz = shift if axis == 2 else 0.0
+                        px, py, pz = cx0 + sx, cy0 + sy, cz0 + sz
+                else:
+                    tri = cell_tri[s]
                 nx, ny, nz = normals[tri, 0], normals[tri, 1], normals[tri, 2]
                 ax, ay, az = corners[tri, 0, 0], corners[tri, 0, 1], corners[tri, 0, 2]
                 h = (px - ax) * nx + (py - ay) * ny + (pz - az) * nz

@@ -73,6 +73,14 @@ INSERT_ATTEMPTS_PER_PARTICLE = 50
 #: slightly larger particle without a rebuild at negligible cost in candidates.
 MESH_REACH_MARGIN = 0.05
 
+#: The meshes' neighbour lists hold the triangles within contact + this times the neighbour
+#: list's skin of each particle (at the rebuild); they are valid while a particle's displacement
+#: plus a mesh's rotation times its radius stays below that margin. On the seed 004 point at
+#: fine (200 rpm; benchmarks/README.md, "Conveyor load") 1.0 asked for no more rebuilds than
+#: the displacement alone (44.1 against 44.4 per 1,000 steps at 1.5) with 19,600 entries
+#: against 26,800, and ran faster (2.10 against 2.01 M particle-steps/s).
+MESH_LIST_SKIN_FACTOR = 1.0
+
 #: Raw contacts one particle may have with one mesh per step before the selection reduces them
 #: (contacts_kernel slots). A sphere in a corner of a tessellated surface touches a few
 #: features; 16 leaves ample room, and overflow stops the run with advice.
