@@ -146,7 +146,7 @@ class PhaseClock:
 
 def _phases(run):
     """The timed phases: (owner, attribute, phase, compiled?)."""
-    from screwdoe.solver import _neighbors, _step
+    from screwdoe.solver import _mesh_kernels, _neighbors, _step
 
     sim = run.sim
     meshes = sim._meshes
@@ -159,7 +159,8 @@ def _phases(run):
         (sim, "_rebuild", "neighbour rebuild, Python glue", False),
         (sim, "_count_exits", "outlet counting", False),
         (sim, "_remove_exits", "outlet deletion", False),
-        (meshes, "on_rebuild", "mesh bins at a rebuild", False),
+        (meshes, "on_rebuild", "mesh bins and lists at a rebuild, Python glue", False),
+        (_mesh_kernels, "_list_pass", "mesh neighbour lists (compiled)", True),
         (meshes, "before_advance", "mesh speed tables (Python)", False),
         (_neighbors, "make_grid", "neighbour rebuild (compiled)", True),
         (_neighbors, "sort_by_cell", "neighbour rebuild (compiled)", True),

@@ -19,12 +19,12 @@ body frame (rotation about the mesh origin by its current angle), selects their 
 those entries with `solver._triangles.list_contacts_kernel` (one contact per touched feature; the
 same contacts as the bins' cell walk of `contacts_kernel`), rotates normals back to the world
 frame and feeds each contact to the same `solver._walls.wall_contact_detail` as planes (same
-law, history slot keyed by (wall, triangle, feature)), with the wall velocity omega x r at the contact point. A contact
-whose key changes (a sliding contact crossing a convex or shallow concave edge) takes over the
-history of the vanished contact on a touching triangle. Per-triangle work, impulse and moment
-(body frame) and contact counts go through `solver._wall_fields.accumulate_wall_contact` into
-the thread-private rows of the field buffers (chunk t writes row t only), reduced when the
-fields are read.
+law, history slot keyed by (wall, triangle, feature)), with the wall velocity omega x r at the
+contact point. A contact whose key changes (a sliding contact crossing a convex or shallow
+concave edge) takes over the history of the vanished contact on a touching triangle.
+Per-triangle work, impulse and moment (body frame) and contact counts go through
+`solver._wall_fields.accumulate_wall_contact` into the thread-private rows of the field buffers
+(chunk t writes row t only), reduced when the fields are read.
 """
 
 from __future__ import annotations
@@ -75,8 +75,8 @@ MeshSet = namedtuple(
         "capacity",  # (1,) int64: raw-contact slots per particle
         "contact_range",  # (1,) float: largest cohesive interaction range (gap), m
         # neighbour lists (build_mesh_lists): the triangles within reach of each particle
-        "list_ptr",  # (nm * (n + 1),) int64: particle i's entries for mesh m are
-        # list_ptr[m * (n + 1) + i] .. list_ptr[m * (n + 1) + i + 1] - 1
+        "list_ptr",  # (n * nm + 1,) int64: particle i's entries for mesh m are
+        # list_ptr[i * nm + m] .. list_ptr[i * nm + m + 1] - 1
         "list_tri",  # (k,) int64: global triangle ids
         "list_shift",  # (k,) int64: periodic image of the entry, in whole periods
         "list_n",  # (1,) int64: particles the lists were built for (-1: none built)
@@ -177,13 +177,13 @@ def _listed_to_body(ms, m, pos, rad, b0, b1, s_lo):
     ox, oy, oz = ms.origin[m, 0], ms.origin[m, 1], ms.origin[m, 2]
     rot = ms.rot[m]
     moving = ms.moving[m] != 0
-    base = m * (ms.list_n[0] + 1)
+    nm = ms.wall.shape[0]
     ptr = ms.list_ptr
     body = ms.body_pos
     r = s_lo
     for i in range(b0, b1):
-        e0 = ptr[base + i]
-        e1 = ptr[base + i + 1]
+        e0 = ptr[i * nm + m]
+        e1 = ptr[i * nm + m + 1]
         if e0 == e1:
             continue
         x, y, z = _to_body(ms, m, rot, moving, ox, oy, oz, pos[i, 0], pos[i, 1], pos[i, 2])
@@ -199,16 +199,17 @@ def _listed_to_body(ms, m, pos, rad, b0, b1, s_lo):
 
 
 @njit(cache=True, parallel=True)
-def _list_pass(ms, mesh, pos, rad, ptr, list_tri, list_shift, write, wkey, whist, n_slots):
-    """One pass of `build_mesh_lists` over every particle (prange): count each particle's
-    entries per mesh into ptr[m * (n + 1) + i + 1] (``write`` False), or write them from
-    ptr[m * (n + 1) + i] on (``write`` True, only where the count was not 0). An entry is a
-    triangle (and periodic image) whose closest point lies within rad + contact range +
-    ``ms.list_skin`` of the centre, found by walking the centre's grid cell of each image in the
-    order `contacts_kernel` walks them. The counting pass frees the wall history slots of the
-    mesh's wall held by a particle with no entry: it touches none of its triangles until the
-    lists are built again."""
-    n = pos.shape[0]
+def _list_pass(ms, mesh, pos, rad, bounds, counts, buf_tri, buf_shift, buf_cap, used, wkey,
+               whist, n_slots):  # fmt: skip
+    """The entries of `build_mesh_lists`, one prange chunk of particles per thread: chunk t
+    (particles bounds[t] .. bounds[t + 1] - 1, every mesh in turn) writes them in particle-major
+    order into its own rows t * buf_cap onwards of buf_tri / buf_shift, each particle's count per
+    mesh into counts[i * nm + m] and the rows it used into used[t] (-1 when buf_cap was too
+    small). An entry is a triangle (and periodic image) whose closest point lies within rad +
+    contact range + ``ms.list_skin`` of the centre, found by walking the centre's grid cell of
+    each image in the order `contacts_kernel` walks them. A particle with no entry for a mesh
+    has its wall history slots of that mesh's wall freed: it touches none of its triangles until
+    the lists are built again."""
     nm = ms.wall.shape[0]
     corners = mesh.corners
     normals = mesh.normals
@@ -216,104 +217,111 @@ def _list_pass(ms, mesh, pos, rad, ptr, list_tri, list_shift, write, wkey, whist
     cell_ptr_all = ms.cell_ptr
     cell_tri = ms.cell_tri
     extra = ms.contact_range[0] + ms.list_skin[0]
-    for i in prange(n):
-        for m in range(nm):
-            ox, oy, oz = ms.origin[m, 0], ms.origin[m, 1], ms.origin[m, 2]
-            moving = ms.moving[m] != 0
-            cx0, cy0, cz0 = _to_body(ms, m, ms.rot[m], moving, ox, oy, oz,
-                                     pos[i, 0], pos[i, 1], pos[i, 2])  # fmt: skip
-            radius = rad[i] + extra
-            slot = m * (n + 1) + i
-            if write and ptr[slot] == ptr[slot + 1]:
-                continue
-            at = ptr[slot] if write else 0
-            count = 0
-            h_cell = ms.grid_h[m]
-            inv_h = 1.0 / h_cell
-            lo = ms.grid_lo[m]
-            dims = ms.grid_dims[m]
-            c0 = ms.cell_off[m]
-            axis = ms.paxis[m]
-            period = ms.phi[m] - ms.plo[m]
-            n_images = 1 if axis < 0 else 3
-            first = 0
-            if axis >= 0:
-                c_axis = cx0 if axis == 0 else (cy0 if axis == 1 else cz0)
-                first = -int(np.floor((c_axis - ms.plo[m]) / period)) - 1
-            for k in range(n_images):
-                image = first + k if n_images == 3 else 0
-                shift = image * period if n_images == 3 else 0.0
-                px = cx0 + (shift if axis == 0 else 0.0)
-                py = cy0 + (shift if axis == 1 else 0.0)
-                pz = cz0 + (shift if axis == 2 else 0.0)
-                ix = int(np.floor((px - lo[0]) * inv_h))
-                iy = int(np.floor((py - lo[1]) * inv_h))
-                iz = int(np.floor((pz - lo[2]) * inv_h))
-                if ix < 0 or iy < 0 or iz < 0 or ix >= dims[0] or iy >= dims[1] or iz >= dims[2]:
-                    continue
-                cell = c0 + (ix * dims[1] + iy) * dims[2] + iz
-                for s in range(cell_ptr_all[cell], cell_ptr_all[cell + 1]):
-                    tri = cell_tri[s]
-                    nx, ny, nz = normals[tri, 0], normals[tri, 1], normals[tri, 2]
-                    ax, ay, az = corners[tri, 0, 0], corners[tri, 0, 1], corners[tri, 0, 2]
-                    if abs((px - ax) * nx + (py - ay) * ny + (pz - az) * nz) >= radius:
+    for t in prange(bounds.shape[0] - 1):
+        at = t * buf_cap
+        stop = at + buf_cap
+        full = False
+        for i in range(bounds[t], bounds[t + 1]):
+            for m in range(nm):
+                ox, oy, oz = ms.origin[m, 0], ms.origin[m, 1], ms.origin[m, 2]
+                moving = ms.moving[m] != 0
+                cx0, cy0, cz0 = _to_body(ms, m, ms.rot[m], moving, ox, oy, oz,
+                                         pos[i, 0], pos[i, 1], pos[i, 2])  # fmt: skip
+                radius = rad[i] + extra
+                count = 0
+                inv_h = 1.0 / ms.grid_h[m]
+                lo = ms.grid_lo[m]
+                dims = ms.grid_dims[m]
+                c0 = ms.cell_off[m]
+                axis = ms.paxis[m]
+                period = ms.phi[m] - ms.plo[m]
+                n_images = 1 if axis < 0 else 3
+                first = 0
+                if axis >= 0:
+                    c_axis = cx0 if axis == 0 else (cy0 if axis == 1 else cz0)
+                    first = -int(np.floor((c_axis - ms.plo[m]) / period)) - 1
+                for k in range(n_images):
+                    image = first + k if n_images == 3 else 0
+                    shift = image * period if n_images == 3 else 0.0
+                    px = cx0 + (shift if axis == 0 else 0.0)
+                    py = cy0 + (shift if axis == 1 else 0.0)
+                    pz = cz0 + (shift if axis == 2 else 0.0)
+                    ix = int(np.floor((px - lo[0]) * inv_h))
+                    iy = int(np.floor((py - lo[1]) * inv_h))
+                    iz = int(np.floor((pz - lo[2]) * inv_h))
+                    if min(ix, iy, iz) < 0 or ix >= dims[0] or iy >= dims[1] or iz >= dims[2]:
                         continue
-                    bx, by, bz = px - bound[tri, 0], py - bound[tri, 1], pz - bound[tri, 2]
-                    far = radius + bound[tri, 3]
-                    if bx * bx + by * by + bz * bz >= far * far:
-                        continue
-                    qx, qy, qz, _ = _closest_point_xyz(
-                        px, py, pz, ax, ay, az,
-                        corners[tri, 1, 0], corners[tri, 1, 1], corners[tri, 1, 2],
-                        corners[tri, 2, 0], corners[tri, 2, 1], corners[tri, 2, 2],
-                        nx, ny, nz, 0.0,
-                    )  # fmt: skip
-                    dx, dy, dz = px - qx, py - qy, pz - qz
-                    if dx * dx + dy * dy + dz * dz >= radius * radius:
-                        continue
-                    if write:
-                        list_tri[at + count] = tri
-                        list_shift[at + count] = image
-                    count += 1
-            if write:
-                continue
-            ptr[slot + 1] = count
-            if count == 0:
-                base = i * n_slots
-                lo_key = ms.wall[m] * KEY_STRIDE
-                for s in range(n_slots):
-                    k = wkey[base + s]
-                    if k >= lo_key and k < lo_key + KEY_STRIDE:
-                        wkey[base + s] = -1
-                        for c in range(HIST_WIDTH):
-                            whist[base + s, c] = 0.0
+                    cell = c0 + (ix * dims[1] + iy) * dims[2] + iz
+                    for s in range(cell_ptr_all[cell], cell_ptr_all[cell + 1]):
+                        tri = cell_tri[s]
+                        nx, ny, nz = normals[tri, 0], normals[tri, 1], normals[tri, 2]
+                        ax, ay, az = corners[tri, 0, 0], corners[tri, 0, 1], corners[tri, 0, 2]
+                        if abs((px - ax) * nx + (py - ay) * ny + (pz - az) * nz) >= radius:
+                            continue
+                        bx, by, bz = px - bound[tri, 0], py - bound[tri, 1], pz - bound[tri, 2]
+                        far = radius + bound[tri, 3]
+                        if bx * bx + by * by + bz * bz >= far * far:
+                            continue
+                        qx, qy, qz, _ = _closest_point_xyz(
+                            px, py, pz, ax, ay, az,
+                            corners[tri, 1, 0], corners[tri, 1, 1], corners[tri, 1, 2],
+                            corners[tri, 2, 0], corners[tri, 2, 1], corners[tri, 2, 2],
+                            nx, ny, nz, 0.0,
+                        )  # fmt: skip
+                        dx, dy, dz = px - qx, py - qy, pz - qz
+                        if dx * dx + dy * dy + dz * dz >= radius * radius:
+                            continue
+                        if at + count < stop:
+                            buf_tri[at + count] = tri
+                            buf_shift[at + count] = image
+                        else:
+                            full = True
+                        count += 1
+                counts[i * nm + m] = count
+                at += count
+                if count == 0:
+                    base = i * n_slots
+                    lo_key = ms.wall[m] * KEY_STRIDE
+                    for s in range(n_slots):
+                        key = wkey[base + s]
+                        if key >= lo_key and key < lo_key + KEY_STRIDE:
+                            wkey[base + s] = -1
+                            for c in range(HIST_WIDTH):
+                                whist[base + s, c] = 0.0
+        used[t] = -1 if full else at - t * buf_cap
 
 
-def build_mesh_lists(ms, mesh, xref, rad, wkey, whist, n_slots):
+def build_mesh_lists(ms, mesh, xref, rad, wkey, whist, n_slots, capacity):
     """The meshes' neighbour lists for centres ``xref`` (n, 3) (the positions the neighbour
-    list's displacement is measured from) at the meshes' current angles: a new `MeshSet` with
-    list_ptr, list_tri, list_shift, list_n and list_angle set. Every triangle a particle can
-    touch while `mesh_lists_expired` is False is in its list. Wall history slots of particles
-    with no entry for a mesh are freed."""
+    list's displacement is measured from) at the meshes' current angles: (a new `MeshSet` with
+    list_ptr, list_tri, list_shift, list_n and list_angle set, its number of entries). Every
+    triangle a particle can touch while `mesh_lists_expired` is False is in its list. Wall
+    history slots of particles with no entry for a mesh are freed. ``capacity`` is the entries
+    one thread's chunk may hold at first (the last build's total is a good guess); a chunk that
+    needs more is built again with room for it."""
     n = xref.shape[0]
     nm = ms.wall.shape[0]
-    ptr = np.zeros(nm * (n + 1), np.int64)
-    none = np.zeros(0, np.int64)
-    _list_pass(ms, mesh, xref, rad, ptr, none, none, False, wkey, whist, n_slots)
-    offsets = np.zeros(nm * (n + 1), np.int64)
-    total = 0
-    for m in range(nm):
-        row = ptr[m * (n + 1) + 1 : (m + 1) * (n + 1)]
-        offsets[m * (n + 1)] = total
-        offsets[m * (n + 1) + 1 : (m + 1) * (n + 1)] = total + np.cumsum(row)
-        total += int(row.sum())
-    list_tri = np.empty(total, np.int64)
-    list_shift = np.empty(total, np.int64)
-    _list_pass(ms, mesh, xref, rad, offsets, list_tri, list_shift, True, wkey, whist, n_slots)
-    out = ms._replace(list_ptr=offsets, list_tri=list_tri, list_shift=list_shift)
+    chunks = max(1, min(int(ms.n_chunks[0]), n))
+    bounds = np.linspace(0, n, chunks + 1).round().astype(np.int64)
+    counts = np.zeros(n * nm, np.int64)
+    used = np.zeros(chunks, np.int64)
+    cap = max(int(capacity), 1024)
+    while True:
+        buf_tri = np.empty(chunks * cap, np.int64)
+        buf_shift = np.empty(chunks * cap, np.int64)
+        _list_pass(ms, mesh, xref, rad, bounds, counts, buf_tri, buf_shift, cap, used, wkey,
+                   whist, n_slots)  # fmt: skip
+        if (used >= 0).all():
+            break
+        # the counts are complete even where the rows ran out: room for the largest chunk
+        cap = max(int(counts[bounds[t] * nm : bounds[t + 1] * nm].sum()) for t in range(chunks))
+    ptr = np.zeros(n * nm + 1, np.int64)
+    np.cumsum(counts, out=ptr[1:])
+    keep = np.concatenate([np.arange(t * cap, t * cap + used[t]) for t in range(chunks)])
+    out = ms._replace(list_ptr=ptr, list_tri=buf_tri[keep], list_shift=buf_shift[keep])
     out.list_n[0] = n
     out.list_angle[:] = ms.angle
-    return out
+    return out, int(ptr[-1])
 
 
 @njit(cache=True)

@@ -147,6 +147,7 @@ class Meshes:
         self.fields: WallFieldBuffers | None = None
         self.field_t0: list[float] = []
         self.list_skin = 0.0  # m: the neighbour lists' margin beyond contact
+        self._list_entries = 0  # entries of the last lists built (the next build's first guess)
 
     # ---------------------------------------------------------- kernel data
     def data(self, walls, radii, range_extra, time) -> MeshWalls:
@@ -183,8 +184,11 @@ class Meshes:
         if self._data is None or not self.specs:
             return
         n_slots = wall_history.key.shape[0] // max(xref.shape[0], 1)
-        ms = build_mesh_lists(self._data.meshes, self._data.triangles, xref, rad,
-                              wall_history.key, wall_history.hist, n_slots)  # fmt: skip
+        ms, entries = build_mesh_lists(
+            self._data.meshes, self._data.triangles, xref, rad, wall_history.key,
+            wall_history.hist, n_slots, 1.5 * self._list_entries,
+        )  # fmt: skip
+        self._list_entries = entries
         self._data = self._data._replace(meshes=ms)
 
     def lists_built_for(self, n) -> bool:
@@ -309,7 +313,7 @@ class Meshes:
             block_hi=np.zeros(rows, np.int64),
             capacity=np.array([cap], np.int64),
             contact_range=np.array([float(range_extra)]),
-            list_ptr=np.zeros(nm, np.int64),
+            list_ptr=np.zeros(1, np.int64),
             list_tri=np.zeros(0, np.int64),
             list_shift=np.zeros(0, np.int64),
             list_n=np.array([-1], np.int64),

@@ -165,8 +165,9 @@ class ConveyorResult:
     revolutions : pandas.DataFrame
         One row per revolution: the batch values the responses are averaged from, with
         ``length_factor`` (whole-length over simulated torque: the pitches beyond the
-        simulated ones at the last conveying pitch's torque) and
-        the screw torque of each surface class (``torque_<surface>``, N m, simulated section).
+        simulated ones at the last conveying pitch's torque), the screw torque of each surface
+        class (``torque_<surface>``, N m, simulated section) and of each pitch
+        (``torque_pitch_<k>``, N m: a steady window can be chosen from these and the hold-ups).
     wall_regions : pandas.DataFrame
         The steady window's screw loads per pitch and surface class (pushing face, trailing
         face, rim, root, shaft, end; `solver._wall_regions.region_table`): torque, drive power
@@ -1095,6 +1096,8 @@ class _ConveyorRun:
         loads = np.stack(self.region_batches)  # (revolutions, pitches, surfaces, 2)
         for s_index, surface in enumerate(_wall_regions.SURFACES):
             revolutions[f"torque_{surface}"] = loads[:, :, s_index, 0].sum(axis=1)
+        for k in range(loads.shape[1]):
+            revolutions[f"torque_pitch_{k}"] = loads[:, k, :, 0].sum(axis=1)
         steady_loads = loads[window.start :]
         n_steady = steady_loads.shape[0]
         region_errors = (

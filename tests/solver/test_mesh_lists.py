@@ -12,7 +12,7 @@ import pytest
 from screwdoe.geometry import ScrewConveyor
 from screwdoe.solver import Interaction, Material, Simulation, config
 from screwdoe.solver._mesh_bins import axis_rotation
-from screwdoe.solver._mesh_kernels import mesh_lists_expired
+from screwdoe.solver._mesh_kernels import build_mesh_lists, mesh_lists_expired
 from screwdoe.solver._triangles import contacts_kernel, list_contacts_kernel, new_contact_buffer
 
 R = 0.0024  # m, fine's parcel at seed 004's centre point
@@ -68,7 +68,7 @@ def _contacts(sim, positions, angle, source):
     grid = spec.bins.grid
     if source == "lists":
         n = ms.list_n[0]
-        lo, hi = ms.list_ptr[:n], ms.list_ptr[1 : n + 1]
+        lo, hi = ms.list_ptr[:n], ms.list_ptr[1 : n + 1]  # one mesh: nm = 1
         list_contacts_kernel(body, radii, 0, len(body), grid, mesh, out, cap, counts, lo, hi,
                              ms.list_tri, ms.list_shift)  # fmt: skip
     else:
@@ -139,3 +139,17 @@ def test_expiry_is_displacement_plus_rotation_times_the_axis_distance():
     ms.angle[0] = ms.list_angle[0]
     assert not mesh_lists_expired(ms, (0.99 * skin) ** 2)
     assert mesh_lists_expired(ms, (1.01 * skin) ** 2)
+
+
+def test_a_build_that_outgrows_its_first_guess_gives_the_same_lists():
+    sim = _screw_sim(False, n=3000, seed=5)
+    data = sim._meshes._data
+    n_slots = sim._wkey.shape[0] // sim._pos.shape[0]
+    args = (data.meshes, data.triangles, sim._xref, sim._rad, sim._wkey, sim._whist, n_slots)
+    roomy, entries = build_mesh_lists(*args, 10 * data.meshes.list_tri.shape[0])
+    tight, entries_tight = build_mesh_lists(*args, 0)  # the smallest first guess: 1,024 entries
+    assert entries > 1024 * int(data.meshes.n_chunks[0])  # so the tight build had to grow
+    assert entries_tight == entries
+    np.testing.assert_array_equal(tight.list_ptr, roomy.list_ptr)
+    np.testing.assert_array_equal(tight.list_tri, roomy.list_tri)
+    np.testing.assert_array_equal(tight.list_shift, roomy.list_shift)

@@ -116,6 +116,14 @@ def test_region_torques_agree_with_the_sampled_screw_torque(smoke_run):
     by_surface = table.groupby("surface")["torque"].sum()
     assert by_surface["pushing_face"] > 0.8 * table["torque"].sum()  # the face that pushes
     assert smoke_run.details["wall_regions"][0].keys() >= {"pitch", "surface", "torque"}
+    # per pitch, revolution by revolution: the pitches add up to the section, and their steady
+    # means are the table's pitches
+    pitch_cols = sorted((c for c in rev if c.startswith("torque_pitch_")),
+                        key=lambda c: int(c.rsplit("_", 1)[1]))  # fmt: skip
+    assert len(pitch_cols) == table["pitch"].nunique()
+    np.testing.assert_allclose(rev[pitch_cols].sum(axis=1), section, rtol=1e-9)
+    by_pitch = table.groupby("pitch")["torque"].sum().sort_index().to_numpy()
+    np.testing.assert_allclose(rev[pitch_cols].mean().to_numpy(), by_pitch, rtol=1e-9, atol=1e-12)
 
 
 def test_a_truncated_run_scales_only_the_developed_pitches(smoke_run):
