@@ -58,11 +58,11 @@ per cell.
 
 Length: in full mode a preset with ``max_pitches`` simulates at most that many pitches (inlet
 pitch, conveying pitches, the control section one pitch before the outlet) and scales torque,
-power and wear rate to the whole length: the pitches beyond the simulated ones carry the last
-conveying pitch's load (:func:`solver._wall_regions.developed_length_factor`; an upper bound,
-warned, while the inlet's stress still decays along the simulated pitches). Mass flow and
-shear intensity are not scaled. The truncation is recorded (``simulated_length``,
-``length_scale``).
+power and wear rate to the whole length: the pitches beyond the simulated ones carry the first
+conveying pitch's load (:func:`solver._wall_regions.developed_length_factor`; warned where the
+simulated pitches hold no level stretch, as 4 pitches at seed 004's centre point do). Mass flow
+is not scaled; the shear intensity is the conveying flight's by the same rule. The truncation
+is recorded (``simulated_length``, ``length_scale``).
 """
 
 from __future__ import annotations

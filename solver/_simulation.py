@@ -137,6 +137,8 @@ class RunReport:
         Particles placed by rate insertions.
     insertion_shortfall : int
         Particles rate insertions were due to place and found no room for (dropped).
+    max_overlap_ratio : float
+        Largest overlap / (smaller) radius at any step of the call.
     """
 
     steps: int
@@ -149,6 +151,7 @@ class RunReport:
     particle_steps_per_s: float
     inserted: int = 0
     insertion_shortfall: int = 0
+    max_overlap_ratio: float = 0.0
 
     def to_dict(self) -> dict:
         """All fields as a plain dict."""
@@ -1302,6 +1305,7 @@ class Simulation:
             particle_steps_per_s=particle_steps / wall if wall > 0 else 0.0,
             inserted=inserted,
             insertion_shortfall=shortfall,
+            max_overlap_ratio=float(self._run_stats[3]),
         )
 
     def _free_run(self) -> int:

@@ -119,12 +119,16 @@ class ScrewRegions:
 def developed_length_factor(pitch_torques, simulated_pitches: int, full_pitches: float) -> float:
     """Factor from a truncated run's torque to the whole conveyor's: the simulated pitches as
     simulated, and the ``full_pitches - simulated_pitches`` pitches beyond them at the torque of
-    the last conveying pitch (pitch n - 2, the one before the control pitch at the outlet).
+    the first conveying pitch (pitch 1, the one after the inlet pitch).
 
-    Where the conveying pitches' torque is level (developed flow) this is the developed torque
-    over the unsimulated length. Where it still falls along the simulated pitches (a hopper's
-    stress decaying downstream), the last conveying pitch is the closest to developed, and the
-    estimate is an upper bound (`developing_ratio` measures how far from level).
+    A steady whole screw under a hopper carries its inlet pitch's load, then a level (developed)
+    torque, then a falling one over the last three pitches or so, where the bed runs out at the
+    outlet (seed 004's centre point at quick, docs/validation.md, "Session 13"). A truncated run
+    has the same inlet pitch and the same outlet region, so the length it lacks is developed
+    length; of its pitches the first conveying one is the farthest from the outlet region.
+    Where even that one is in the outlet region (4 pitches at seed 004's centre point) the
+    estimate is low; where the inlet's stress still decays there it is high (`developing_ratio`
+    measures how far pitch 1 is from level).
 
     Parameters
     ----------
@@ -150,14 +154,14 @@ def developed_length_factor(pitch_torques, simulated_pitches: int, full_pitches:
     total = float(t.sum())
     if total == 0.0:
         return full_pitches / simulated_pitches
-    return (total + float(t[-2]) * (full_pitches - simulated_pitches)) / total
+    return (total + float(t[1]) * (full_pitches - simulated_pitches)) / total
 
 
 def developed_conveying_intensity(pitch_work, pitch_area, simulated_pitches: int,
                                   full_pitches: float) -> float:  # fmt: skip
     """Shear intensity (W/m2) of the whole conveyor's conveying flight from a truncated run, by
     the rule of `developed_length_factor`: the conveying pitches 1 .. n - 2 as simulated, and
-    the ``full_pitches - simulated_pitches`` pitches beyond them like the last conveying pitch
+    the ``full_pitches - simulated_pitches`` pitches beyond them like the first conveying pitch
     (its shear work rate and its area), over the area of all of them. The inlet pitch 0 and the
     outlet pitch n - 1 are not conveying flight (seed 004's region).
 
@@ -180,20 +184,21 @@ def developed_conveying_intensity(pitch_work, pitch_area, simulated_pitches: int
             f"{w.shape} and {a.shape}"
         )
     beyond = max(0.0, full_pitches - simulated_pitches)
-    work = float(w[1:-1].sum()) + beyond * float(w[-2])
-    area = float(a[1:-1].sum()) + beyond * float(a[-2])
+    work = float(w[1:-1].sum()) + beyond * float(w[1])
+    area = float(a[1:-1].sum()) + beyond * float(a[1])
     return work / area
 
 
 def developing_ratio(pitch_torques) -> float:
-    """Torque of the last two conveying pitches, the earlier over the later (pitches n - 3 and
-    n - 2 of n >= 4 simulated pitches; nan with fewer or a last conveying torque <= 0): 1 for
-    developed flow, above 1 while the inlet's stress still decays at the end of the simulated
-    length."""
+    """Torque of the first two conveying pitches, the first over the second (pitches 1 and 2 of
+    n >= 4 simulated pitches; nan with fewer or a second torque <= 0): 1 where pitch 1 carries
+    the developed torque the pitches beyond it are taken at, above 1 where the outlet region
+    already reaches pitch 2 or the inlet's stress still decays in pitch 1 (no level stretch in
+    the simulated pitches)."""
     t = np.asarray(pitch_torques, dtype=float)
-    if t.ndim != 1 or t.size < 4 or not t[-2] > 0.0:
+    if t.ndim != 1 or t.size < 4 or not t[2] > 0.0:
         return float("nan")
-    return float(t[-3] / t[-2])
+    return float(t[1] / t[2])
 
 
 def region_table(regions: ScrewRegions, means: np.ndarray, stderrs: np.ndarray,

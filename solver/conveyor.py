@@ -76,6 +76,15 @@ SKIN_FRACTION = 0.3
 #: overlap is reported and warned about.
 OVERLAP_STOP = 0.45
 
+#: What a run does beyond OVERLAP_STOP: "cap" evaluates the contact at that overlap, so the
+#: force stops growing, and the run goes on (the engine warns once; details["capped_chunks"]
+#: counts the feed chunks in which it happened). quick's 12.9 mm parcels at seed 004's 6 mm
+#: clearance are pinched between the flight rim and the bed at the hopper's opening edge: 40-
+#: revolution hopper runs stopped at 45 % overlap in 3 of 6 tries under "stop"; one of them,
+#: run again under "cap", peaked at 49 % and went on, the revolution of the event at 2.8 N m
+#: against 2.0-2.2 N m around it (docs/validation.md, "Session 13").
+OVERLAP_POLICY = "cap"
+
 #: Warn when the placed fill falls below this fraction of the requested fill_level.
 FILL_SHORTFALL_WARNING = 0.9
 
@@ -103,8 +112,8 @@ _FLIGHT_SURFACES = tuple(
 #: Bed-kinematics signals sampled with the responses (see _conveyor_measure.bed_kinematics).
 _BED_KINEMATICS = ("axial_speed_ratio", "corotation")
 
-#: A truncated run whose second-to-last conveying pitch carries more than this fraction above
-#: the last one's torque is still developing (warned; details["torque_developing_ratio"]).
+#: A truncated run whose first conveying pitch carries more than this fraction above the second
+#: one's torque has no level stretch to extend (warned; details["torque_developing_ratio"]).
 DEVELOPING_TOLERANCE = 0.2
 
 #: Fields of to_dict() that are not plain data.
@@ -165,7 +174,7 @@ class ConveyorResult:
     revolutions : pandas.DataFrame
         One row per revolution: the batch values the responses are averaged from, with
         ``length_factor`` (whole-length over simulated torque: the pitches beyond the
-        simulated ones at the last conveying pitch's torque), the screw torque of each surface
+        simulated ones at the first conveying pitch's torque), the screw torque of each surface
         class (``torque_<surface>``, N m, simulated section) and of each pitch
         (``torque_pitch_<k>``, N m: a steady window can be chosen from these and the hold-ups).
     wall_regions : pandas.DataFrame
@@ -178,10 +187,12 @@ class ConveyorResult:
     parameters : dict
         The resolved fidelity (coarse graining, stiffness, dt, limits, window) and engine setup.
     details : dict
-        Everything else: theoretical capacity, steady window, mass balance, overlaps, timing,
+        Everything else: theoretical capacity, steady window, mass balance, overlaps
+        (``max_overlap_ratio``; ``capped_chunks``: feed chunks in which a contact reached
+        ``OVERLAP_STOP`` and was evaluated there, see ``OVERLAP_POLICY``), timing,
         the steady means (with ``_stderr``) of axial_speed_ratio and corotation,
         ``pitch_fill`` and ``pitch_fill_stderr`` (each simulated pitch's fill, pitch 0 at the
-        feed end), ``torque_developing_ratio`` (the last two conveying pitches' torque ratio,
+        feed end), ``torque_developing_ratio`` (the first two conveying pitches' torque ratio,
         `screwdoe.solver._wall_regions.developing_ratio`; a truncated run above 1 +
         ``DEVELOPING_TOLERANCE`` warns), and
         ``power_standard``: the DIN 15262 terms (``progress``, ``no_load``, ``lift``,
@@ -632,6 +643,7 @@ class _ConveyorRun:
             cohesion_model=self.eng.cohesion_model,
             skin_fraction=SKIN_FRACTION,
             overlap_stop=OVERLAP_STOP,
+            overlap_policy=OVERLAP_POLICY,
             wall_history_slots=None if self.column is None else HOPPER_WALL_HISTORY_SLOTS,
         )
         wall = self.eng.wall_name
@@ -687,6 +699,7 @@ class _ConveyorRun:
         self.fed_mass = 0.0
         self.samples = []
         self.max_overlap = 0.0
+        self.capped_chunks = 0  # run() calls whose largest overlap reached OVERLAP_STOP
         self.compile_seconds = 0.0
         self.engine_wall_seconds = 0.0
         self.steps = 0
@@ -755,6 +768,9 @@ class _ConveyorRun:
                     "ignore", message="largest overlap", category=RuntimeWarning
                 )
             report = self.sim.run(duration, callback=callback, every=self.sample_every)
+        self.max_overlap = max(self.max_overlap, report.max_overlap_ratio)
+        if report.max_overlap_ratio >= OVERLAP_STOP:
+            self.capped_chunks += 1
         self.compile_seconds += report.compile_seconds
         self.engine_wall_seconds += report.wall_seconds
         self.steps += report.steps
@@ -995,24 +1011,23 @@ class _ConveyorRun:
         )  # fmt: skip
 
     def _developing_ratio(self, pitch_torques) -> float:
-        """The last two conveying pitches' window torque ratio (`_wall_regions.
+        """The first two conveying pitches' window torque ratio (`_wall_regions.
         developing_ratio`; pitch_torques: revolutions x pitches, N m); warns when a truncated
-        run's torque still falls there by more than ``DEVELOPING_TOLERANCE`` and 2 standard
-        errors."""
+        run's torque falls from pitch 1 to pitch 2 by more than ``DEVELOPING_TOLERANCE`` and 2
+        standard errors."""
         mean = pitch_torques.mean(axis=0)
         ratio = _wall_regions.developing_ratio(mean)
         if self.length_scale == 1.0 or not math.isfinite(ratio):
             return ratio
-        drop = pitch_torques[:, -3] - pitch_torques[:, -2]
+        drop = pitch_torques[:, 1] - pitch_torques[:, 2]
         stderr = drop.std(ddof=1) / math.sqrt(drop.size) if drop.size > 1 else 0.0
         if ratio > 1.0 + DEVELOPING_TOLERANCE and drop.mean() > 2.0 * stderr:
             warnings.warn(
-                f"the conveying pitches' torque still falls at the end of the {len(mean)} "
-                f"simulated pitches (pitch {len(mean) - 3}: {mean[-3]:.3g} N m, pitch "
-                f"{len(mean) - 2}: {mean[-2]:.3g} N m): the other pitches are taken at the "
-                "last one's torque, so torque, power and wear rate are an upper bound; "
-                "simulate more pitches (fidelity max_pitches) or the whole length for the whole "
-                "screw's power",
+                f"the torque falls from the first conveying pitch ({mean[1]:.3g} N m) to the "
+                f"second ({mean[2]:.3g} N m) of the {len(mean)} simulated pitches: they hold no "
+                "level (developed) stretch, and the pitches beyond them, taken at the first "
+                "one's torque, may be off by 15 % or more either way; simulate more pitches "
+                "(fidelity max_pitches) or the whole length for the whole screw's power",
                 RuntimeWarning,
                 stacklevel=4,
             )
@@ -1126,6 +1141,7 @@ class _ConveyorRun:
             "window_means": window.means,
             "window_stderrs": window.stderrs,
             "max_overlap_ratio": self.max_overlap,
+            "capped_chunks": self.capped_chunks,
             "inserted_mass": self.inserted_mass,
             "inserted_count": self.inserted_count,
             "domain_mass": float(sim.masses.sum()),

@@ -157,6 +157,11 @@ def test_result_records_inputs_and_resolved_fidelity(full):
         assert key in d
     assert d["fidelity"] == "smoke" and d["seed"] == 0 and d["mode"] == "full"
     assert d["inputs"]["speed_rpm"] == 200.0
+    # the largest overlap is over every step, so at least the last-step value of each sample;
+    # a chunk counts as capped only if it reached the stop ratio
+    details = full.details
+    assert details["max_overlap_ratio"] >= full.timeseries["max_overlap_ratio"].max()
+    assert details["capped_chunks"] == 0 or details["max_overlap_ratio"] >= 0.45
     p = d["parameters"]
     assert p["preset"]["name"] == "smoke" and p["scale"] > 1 and p["dt"] > 0
     assert p["youngs_modulus"] < 2.8e8  # smoke softens

@@ -6,11 +6,14 @@ Seed 004's screw (77.5 mm, 200 rpm, 1 m) fed from the hopper, at quick:
   the simulated torque by less than 5 %, at seed 004's 10 mm axial clearance, where quick's
   9 mm parcels fit the gap (at the centre point's 6 mm they are pinched at the opening, and
   the torque is set by those events: docs/validation.md);
-* a truncated run of 8 pitches (the pitches beyond at the last conveying pitch's torque) gives
-  the whole 1 m screw's power within 15 % (4 pitches do not: the inlet's stress is still
-  decaying there; the figure is printed);
+* a truncated run of 8 pitches (the pitches beyond at the first conveying pitch's torque) gives
+  the whole 1 m screw's power within 15 % (4 pitches hold no level stretch between the inlet
+  and the outlet region; the figure is printed);
 * the torque per pitch of the whole screw's developed pitches and of a periodic section at their
   measured fill agree within 15 % (mode consistency), at the centre point.
+
+The whole screw is compared over its last revolutions of a fixed-length run (see
+``WHOLE_REVOLUTIONS``).
 
 Run with ``NUMBA_NUM_THREADS=1 python -m pytest -m slow -s`` on this file; the figures go to
 docs/validation.md.
@@ -25,7 +28,7 @@ import numpy as np
 import pytest
 
 from screwdoe.geometry import Hopper, ScrewConveyor
-from screwdoe.solver import _fidelity
+from screwdoe.solver import _fidelity, _steady_state
 from screwdoe.solver.conveyor import simulate_conveyor
 
 pytestmark = pytest.mark.slow
@@ -55,10 +58,34 @@ def _truncated(pitches: int, seed: int = 0, conveyor=CENTRE, **kwargs):
                 **kwargs)  # fmt: skip
 
 
+#: The whole 1 m screw fills from the hopper for about 32 revolutions from the default start
+#: (fill 0.45; seed 1, docs/validation.md, "Session 13"); MSER looks for the steady window in
+#: the first half of a run only, so the whole screw runs a fixed WHOLE_REVOLUTIONS and its last
+#: STEADY_REVOLUTIONS, checked for balance, are its steady state. Seed 0 jammed at 30
+#: revolutions (45 % overlap at the opening's edge).
+WHOLE_REVOLUTIONS = 40
+STEADY_REVOLUTIONS = 8
+WHOLE_SEED = 1
+
+
 @pytest.fixture(scope="module")
 def whole():
+    """(result, its steady revolutions) of the whole screw; fails if they have not balanced."""
     preset = dataclasses.replace(_fidelity.get("quick"), name="quick-whole", max_pitches=None)
-    return _run(mode="full", inlet="hopper", fidelity=preset, seed=0)
+    result = _run(mode="full", inlet="hopper", fidelity=preset, seed=WHOLE_SEED,
+                  duration=WHOLE_REVOLUTIONS * 60.0 / 200.0)  # fmt: skip
+    last = result.revolutions.iloc[-STEADY_REVOLUTIONS:]
+    conveyed = last["mass_flow"].to_numpy() * (60.0 / 200.0)
+    assert not _steady_state.accumulating(last["holdup_mass"].to_numpy(), conveyed), (
+        "the whole screw's hold-up still changes over its last revolutions"
+    )
+    return result, last
+
+
+def _window_pitch_torques(revolutions) -> np.ndarray:
+    cols = [c for c in revolutions if c.startswith("torque_pitch_")]
+    cols.sort(key=lambda c: int(c.rsplit("_", 1)[1]))
+    return revolutions[cols].mean().to_numpy()
 
 
 def test_doubling_the_hopper_head_changes_flow_and_torque_by_less_than_5_percent():
@@ -85,23 +112,29 @@ def test_doubling_the_hopper_head_changes_flow_and_torque_by_less_than_5_percent
 
 
 def test_a_truncated_run_of_8_pitches_gives_the_whole_screws_power(whole):
-    runs = {n: _truncated(n) for n in (4, 8)}
-    pitches = np.round(_pitch_torques(whole), 3).tolist()
-    print(f"whole: {whole.power:.4g} +- {whole.power_stderr:.2g} W, shear intensity "
-          f"{whole.shear_intensity:.4g} W/m2; pitch torques {pitches} N m")  # fmt: skip
+    result, last = whole
+    power = float(last["power"].mean())
+    stderr = float(last["power"].std(ddof=1)) / np.sqrt(len(last))
+    runs = {n: _truncated(n, seed=WHOLE_SEED) for n in (4, 8)}
+    pitches = np.round(_window_pitch_torques(last), 3).tolist()
+    print(f"whole, last {len(last)} revolutions: {power:.4g} +- {stderr:.2g} W, mass flow "
+          f"{last['mass_flow'].mean():.4g} kg/s; pitch torques {pitches} N m")  # fmt: skip
     for n, r in runs.items():
-        print(f"{n} pitches: {r.power:.4g} +- {r.power_stderr:.2g} W "
-              f"({r.power / whole.power - 1:+.1%}), shear intensity {r.shear_intensity:.4g} "
-              f"W/m2, developing ratio {r.details['torque_developing_ratio']:.3g}, pitch "
-              f"torques {np.round(_pitch_torques(r), 3).tolist()}")  # fmt: skip
-    assert runs[8].power == pytest.approx(whole.power, rel=0.15)
+        print(f"{n} pitches: {r.power:.4g} +- {r.power_stderr:.2g} W ({r.power / power - 1:+.1%}),"
+              f" steady {r.steady}, mass flow {r.mass_flow:.4g} kg/s, developing ratio "
+              f"{r.details['torque_developing_ratio']:.3g}, pitch torques "
+              f"{np.round(_pitch_torques(r), 3).tolist()}")  # fmt: skip
+    assert runs[8].power == pytest.approx(power, rel=0.15)
 
 
 def test_developed_pitches_and_a_periodic_section_at_their_fill_agree(whole):
-    torques = _pitch_torques(whole)
-    fills = np.asarray(whole.details["pitch_fill"])
+    result, last = whole
+    torques = _window_pitch_torques(last)
+    holdup = last[[f"holdup_pitch_{k}" for k in range(len(torques))]].mean().to_numpy()
     developed = slice(3, len(torques) - 3)  # clear of the hopper's pitches and the outlet
-    fill = float(fills[developed].mean())
+    # each pitch's fill as the result reports it (its share of the free volume, bulk density)
+    scale = len(torques) / (result.details["free_volume"] * result.details["bulk_density"])
+    fill = float(holdup[developed].mean() * scale)
     # a 2-pitch periodic section of the same screw (a copy 2 pitches long: the pour of a
     # periodic run meshes and fills the conveyor it is given, and the whole 1 m is 12 pitches)
     section = dataclasses.replace(CENTRE, length=2 * CENTRE.pitch)

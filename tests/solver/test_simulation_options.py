@@ -120,11 +120,13 @@ def test_cap_holds_the_contact_force_at_the_capped_overlap():
             peak["force"] = max(peak["force"], abs(s.forces[0, 0]))
             peak["overlap"] = max(peak["overlap"], s.max_overlap_ratio)
 
-        sim.run(600 * sim.dt, callback=grab)
+        peak["report"] = sim.run(600 * sim.dt, callback=grab)
         return sim, peak
 
     with pytest.warns(RuntimeWarning) as record:
         capped, peak = run("cap")
+    # the call's report holds the largest overlap of any step (sampled here at every step)
+    assert peak["report"].max_overlap_ratio == pytest.approx(peak["overlap"], rel=1e-12)
     policy = [w for w in record if "passed overlap_stop" in str(w.message)]
     assert len(policy) == 1 and "overlap_policy='cap'" in str(policy[0].message)
     e_star = 2e7 / (2 * (1 - 0.3**2))

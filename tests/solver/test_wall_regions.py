@@ -37,56 +37,81 @@ def test_surfaces_and_pitches_partition_the_screw_with_the_analytic_areas():
     assert shaft > 0.8 * math.pi * SEED_004.shaft_diameter * SEED_004.length
 
 
-def test_truncated_scaling_keeps_the_simulated_pitches_and_extends_the_last_conveying_one():
+#: The steady whole 1 m screw at seed 004's centre point (quick, hopper, seed 1, revolutions
+#: 32-39 of 40: docs/validation.md, "Session 13"): torque per pitch, N m, pitch 0 under the
+#: hopper, pitch 12 the short end. A level stretch between the inlet and the outlet region.
+WHOLE_PROFILE = np.array(
+    [1.373, 0.583, 1.004, 0.741, 0.783, 0.736, 0.672, 0.742, 0.838, 0.621, 0.448, 0.14, 0.0]
+)
+
+
+def _truncation_of(whole, n, outlet=3):
+    """A truncated run of n pitches of a screw whose profile is ``whole``: the inlet pitch, then
+    its level torque, then the whole screw's outlet region (its last ``outlet`` pitches) as the
+    run's last pitches (a truncated run ends in the same outlet region)."""
+    level = np.full(n - 1 - outlet, whole[1:-outlet].mean())
+    return np.concatenate([whole[:1], level, whole[-outlet:]])
+
+
+def test_truncated_scaling_keeps_the_simulated_pitches_and_extends_the_first_conveying_one():
     # uniform pitches: the plain length ratio
     assert R.developed_length_factor([2.0, 2.0, 2.0, 2.0], 4, 12.0) == pytest.approx(3.0)
-    # a heavy inlet pitch counts once; the 8 pitches beyond the 4 take pitch 2's torque
+    # a heavy inlet pitch counts once; the 8 pitches beyond the 4 take pitch 1's torque
     t = [5.0, 1.0, 2.0, 0.5]
-    assert R.developed_length_factor(t, 4, 12.0) == pytest.approx((8.5 + 2.0 * 8) / 8.5)
+    assert R.developed_length_factor(t, 4, 12.0) == pytest.approx((8.5 + 1.0 * 8) / 8.5)
     assert R.developed_length_factor(t, 4, 4.0) == 1.0
     with pytest.raises(ValueError, match="pitch_torques must hold >= 3 pitches"):
         R.developed_length_factor([1.0, 2.0], 2, 12.0)
 
 
-def test_a_decaying_torque_profile_is_overestimated_less_the_more_pitches_are_simulated():
-    """A whole screw whose pitch torque decays from the inlet to a plateau: a truncated run of
-    its first n pitches (the outlet pitch as the whole screw's) is an upper bound that closes
-    on the whole screw's torque as n grows, and `developing_ratio` falls to 1."""
-    k = np.arange(12)
-    whole = 0.1 + 1.4 * np.exp(-k / 1.2)  # N m per pitch
-    whole[-1] = 0.06  # the outlet pitch
-    errors, ratios = [], []
-    for n in (4, 6, 8):
-        simulated = np.append(whole[: n - 1], whole[-1])
-        estimate = simulated.sum() * R.developed_length_factor(simulated, n, 12.0)
-        errors.append(estimate / whole.sum() - 1.0)
-        ratios.append(R.developing_ratio(simulated))
-    assert all(e > 0 for e in errors) and errors[0] > errors[1] > errors[2]
-    assert errors[2] < 0.05 and ratios[0] > ratios[1] > ratios[2] > 1.0
+def test_a_truncation_that_reaches_the_level_stretch_gives_the_whole_screws_torque():
+    """On a profile of inlet pitch, level stretch and outlet region (the measured shape), a
+    truncated run with at least one level pitch recovers the whole screw's torque exactly; the
+    rule of the last conveying pitch would take the outlet region for the whole length."""
+    measured = WHOLE_PROFILE[:-1]  # without the short end piece: 12 whole pitches
+    level = measured[1:-3].mean()
+    whole = np.concatenate([measured[:1], np.full(8, level), measured[-3:]])
+    full = float(len(whole))
+    for n in (5, 6, 8):
+        simulated = _truncation_of(whole, n)
+        estimate = simulated.sum() * R.developed_length_factor(simulated, n, full)
+        assert estimate == pytest.approx(whole.sum(), rel=1e-12)
+        if n >= 6:  # two level pitches: pitch 2 is not yet in the outlet region
+            assert R.developing_ratio(simulated) == pytest.approx(1.0)
+        last_rule = simulated.sum() + simulated[-2] * (full - n)
+        assert last_rule < 0.9 * whole.sum()  # the outlet region stood for the rest
     assert R.developing_ratio([1.0, 0.5, 0.5, 0.2]) == pytest.approx(1.0)
     assert math.isnan(R.developing_ratio([1.0, 0.5, 0.2]))
 
 
-def test_the_conveying_shear_intensity_of_a_truncated_run_extends_its_last_conveying_pitch():
-    """By hand: pitches 1 .. n - 2 as simulated plus the last conveying pitch's work and area
-    for each unsimulated pitch; on a whole screw whose shear work decays to a plateau, the
-    estimate from its first n pitches closes on the whole conveying flight's intensity."""
+def test_a_truncation_inside_the_outlet_region_is_low_and_says_so():
+    """4 pitches: inlet plus the outlet region, no level pitch. The estimate from pitch 1 is
+    below the whole screw's, closer than the last conveying pitch's, and developing_ratio is
+    above the warning's threshold."""
+    whole = WHOLE_PROFILE[:-1]
+    simulated = np.concatenate([whole[:1], whole[-3:]])  # inlet, then the outlet region
+    full = float(len(whole))
+    estimate = simulated.sum() * R.developed_length_factor(simulated, 4, full)
+    last_rule = simulated.sum() + simulated[-2] * (full - 4)
+    assert last_rule < estimate < whole.sum()
+    assert R.developing_ratio(simulated) > 1.2
+
+
+def test_the_conveying_shear_intensity_of_a_truncated_run_extends_its_first_conveying_pitch():
+    """By hand: pitches 1 .. n - 2 as simulated plus the first conveying pitch's work and area
+    for each unsimulated pitch; on a screw of inlet, level stretch and outlet region, the
+    estimate from a truncation with a level pitch is the whole conveying flight's intensity."""
     work, area = [9.0, 3.0, 2.0, 0.5], [1.0, 1.0, 1.0, 0.8]
-    expected = (3.0 + 2.0 + 6.0 * 2.0) / (2.0 + 6.0 * 1.0)
+    expected = (3.0 + 2.0 + 6.0 * 3.0) / (2.0 + 6.0 * 1.0)
     assert R.developed_conveying_intensity(work, area, 4, 10.0) == pytest.approx(expected)
     assert R.developed_conveying_intensity(work, area, 4, 4.0) == pytest.approx(5.0 / 2.0)
-    k = np.arange(12)
-    whole = 0.2 + 3.0 * np.exp(-k / 1.2)  # W per pitch
-    whole[-1] = 0.1  # the outlet pitch
-    areas = np.full(12, 0.01)
+    whole = np.array([9.0] + [2.5] * 8 + [1.7, 1.3, 0.5])  # W per pitch
+    areas = np.full(len(whole), 0.01)
     exact = whole[1:-1].sum() / areas[1:-1].sum()
-    errors = []
-    for n in (4, 6, 8):
-        simulated = np.append(whole[: n - 1], whole[-1])
-        estimate = R.developed_conveying_intensity(simulated, areas[:n], n, 12.0)
-        errors.append(estimate / exact - 1.0)
-    assert all(e > 0 for e in errors) and errors[0] > errors[1] > errors[2]
-    assert errors[2] < 0.05
+    for n in (5, 6, 8):
+        simulated = _truncation_of(whole, n)
+        estimate = R.developed_conveying_intensity(simulated, areas[:n], n, float(len(whole)))
+        assert estimate == pytest.approx(exact, rel=1e-12)
     with pytest.raises(ValueError, match="pitch_work and pitch_area must hold >= 3 pitches"):
         R.developed_conveying_intensity([1.0, 2.0], [1.0, 1.0], 2, 12.0)
 
@@ -128,12 +153,12 @@ def test_region_torques_agree_with_the_sampled_screw_torque(smoke_run):
 
 def test_a_truncated_run_scales_only_the_developed_pitches(smoke_run):
     """1 m of seed 004 simulated as its first 4 pitches at smoke: torque = the 4 pitches + the
-    last conveying pitch's over the other 8.1 pitches, revolution by revolution."""
+    first conveying pitch's over the other 8.1 pitches, revolution by revolution."""
     rev = smoke_run.revolutions
     full = 1.0 / SEED_004.pitch
     table = smoke_run.wall_regions.groupby("pitch")["torque"].sum().to_numpy()
     factor = R.developed_length_factor(table, 4, full)
-    assert factor == pytest.approx((table.sum() + table[2] * (full - 4.0)) / table.sum())
+    assert factor == pytest.approx((table.sum() + table[1] * (full - 4.0)) / table.sum())
     steady = rev[rev["steady"]]
     np.testing.assert_allclose(
         steady["torque"], steady["region_torque"] * steady["length_factor"], rtol=1e-12
