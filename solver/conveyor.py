@@ -79,10 +79,11 @@ OVERLAP_STOP = 0.45
 #: What a run does beyond OVERLAP_STOP: "cap" evaluates the contact at that overlap, so the
 #: force stops growing, and the run goes on (the engine warns once; details["capped_chunks"]
 #: counts the feed chunks in which it happened). quick's 12.9 mm parcels at seed 004's 6 mm
-#: clearance are pinched between the flight rim and the bed at the hopper's opening edge: 40-
-#: revolution hopper runs stopped at 45 % overlap in 3 of 6 tries under "stop"; one of them,
-#: run again under "cap", peaked at 49 % and went on, the revolution of the event at 2.8 N m
-#: against 2.0-2.2 N m around it (docs/validation.md, "Session 13").
+#: clearance are pinched between the flight rim and the bed at the hopper's opening edge: of ten
+#: 40-revolution hopper runs of its centre point (4, 8 and 12 pitches) three stopped at 45 %
+#: overlap under "stop"; one of them, run again under "cap", peaked at 49 % and went on, the
+#: revolution of the event at 2.8 N m against 2.0-2.2 N m around it (docs/validation.md,
+#: "Session 13").
 OVERLAP_POLICY = "cap"
 
 #: Warn when the placed fill falls below this fraction of the requested fill_level.

@@ -48,7 +48,7 @@ def full():
 def test_a_truncated_full_run_is_the_short_screw_with_length_responses_scaled():
     """max_pitches simulates the first pitches only: the same run as a screw of that length,
     with torque, power, wear rate and the conveying flight's shear intensity extended to the
-    whole length by the last conveying pitch (mass flow as it is; with 3 pitches the one
+    whole length by the first conveying pitch (mass flow as it is; with 3 pitches the one
     conveying pitch is the shear intensity of both)."""
     import dataclasses
 

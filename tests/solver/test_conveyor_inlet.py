@@ -131,13 +131,15 @@ def test_hopper_run_conserves_mass_exactly(hopper_and_flooded):
 def test_hopper_column_stays_full_and_loads_the_screw(hopper_and_flooded):
     """The column is topped up to its bulk mass (less the wall porosity of coarse parcels), and
     its overburden raises the drive torque above the flooded inlet's (seed 004 ran from a
-    hopper; a flooded inlet carries no head)."""
+    hopper; a flooded inlet carries no head). Not the mass flow: in the one revolution measured
+    here the section downstream passes the same initial fill in both runs (equal to the last
+    parcel at 1cfd3d3); the hopper's flow gain shows in steady runs (docs/validation.md, "The
+    hopper inlet")."""
     hopper, flooded = hopper_and_flooded["hopper"], hopper_and_flooded["flooded"]
     d = hopper.details
     assert d["hopper_column_mass"] > 0.7 * d["hopper_column_target_mass"]
     assert flooded.details["hopper_column_mass"] == 0.0
     assert hopper.torque > 1.5 * flooded.torque
-    assert hopper.mass_flow > flooded.mass_flow
     assert math.isfinite(hopper.fill_fraction) and 0.3 < hopper.fill_fraction <= 1.0
 
 

@@ -45,11 +45,6 @@ def _run(conveyor=CENTRE, **kwargs):
         return simulate_conveyor(conveyor, "alumina-abrasive", speed_rpm=200.0, **kwargs)
 
 
-def _pitch_torques(result) -> np.ndarray:
-    cells = result.wall_regions
-    return cells.groupby("pitch")["torque"].sum().sort_index().to_numpy()
-
-
 def _truncated(pitches: int, seed: int = 0, conveyor=CENTRE, **kwargs):
     preset = dataclasses.replace(
         _fidelity.get("quick"), name=f"quick-{pitches}-pitches", max_pitches=pitches
@@ -68,18 +63,25 @@ STEADY_REVOLUTIONS = 8
 WHOLE_SEED = 1
 
 
-@pytest.fixture(scope="module")
-def whole():
-    """(result, its steady revolutions) of the whole screw; fails if they have not balanced."""
-    preset = dataclasses.replace(_fidelity.get("quick"), name="quick-whole", max_pitches=None)
-    result = _run(mode="full", inlet="hopper", fidelity=preset, seed=WHOLE_SEED,
-                  duration=WHOLE_REVOLUTIONS * 60.0 / 200.0)  # fmt: skip
+def _steady_revolutions(result):
+    """The last STEADY_REVOLUTIONS of a fixed-length run; fails if their hold-up still changes
+    (the mass balance of the steady-state rule)."""
     last = result.revolutions.iloc[-STEADY_REVOLUTIONS:]
     conveyed = last["mass_flow"].to_numpy() * (60.0 / 200.0)
     assert not _steady_state.accumulating(last["holdup_mass"].to_numpy(), conveyed), (
-        "the whole screw's hold-up still changes over its last revolutions"
+        f"the hold-up of the {result.parameters.get('simulated_length')} m run still changes "
+        "over its last revolutions"
     )
-    return result, last
+    return last
+
+
+@pytest.fixture(scope="module")
+def whole():
+    """(result, its steady revolutions) of the whole screw."""
+    preset = dataclasses.replace(_fidelity.get("quick"), name="quick-whole", max_pitches=None)
+    result = _run(mode="full", inlet="hopper", fidelity=preset, seed=WHOLE_SEED,
+                  duration=WHOLE_REVOLUTIONS * 60.0 / 200.0)  # fmt: skip
+    return result, _steady_revolutions(result)
 
 
 def _window_pitch_torques(revolutions) -> np.ndarray:
@@ -115,16 +117,21 @@ def test_a_truncated_run_of_8_pitches_gives_the_whole_screws_power(whole):
     result, last = whole
     power = float(last["power"].mean())
     stderr = float(last["power"].std(ddof=1)) / np.sqrt(len(last))
-    runs = {n: _truncated(n, seed=WHOLE_SEED) for n in (4, 8)}
+    # the truncated runs the same way: the last revolutions of 40 (8 pitches fill for about 20),
+    # each revolution's power already scaled to the whole length
+    duration = WHOLE_REVOLUTIONS * 60.0 / 200.0
+    runs = {n: _steady_revolutions(_truncated(n, seed=WHOLE_SEED, duration=duration))
+            for n in (4, 8)}  # fmt: skip
     pitches = np.round(_window_pitch_torques(last), 3).tolist()
     print(f"whole, last {len(last)} revolutions: {power:.4g} +- {stderr:.2g} W, mass flow "
           f"{last['mass_flow'].mean():.4g} kg/s; pitch torques {pitches} N m")  # fmt: skip
-    for n, r in runs.items():
-        print(f"{n} pitches: {r.power:.4g} +- {r.power_stderr:.2g} W ({r.power / power - 1:+.1%}),"
-              f" steady {r.steady}, mass flow {r.mass_flow:.4g} kg/s, developing ratio "
-              f"{r.details['torque_developing_ratio']:.3g}, pitch torques "
-              f"{np.round(_pitch_torques(r), 3).tolist()}")  # fmt: skip
-    assert runs[8].power == pytest.approx(power, rel=0.15)
+    powers = {}
+    for n, rev in runs.items():
+        powers[n] = float(rev["power"].mean())
+        print(f"{n} pitches: {powers[n]:.4g} W ({powers[n] / power - 1:+.1%}), mass flow "
+              f"{rev['mass_flow'].mean():.4g} kg/s, pitch torques "
+              f"{np.round(_window_pitch_torques(rev), 3).tolist()}")  # fmt: skip
+    assert powers[8] == pytest.approx(power, rel=0.15)
 
 
 def test_developed_pitches_and_a_periodic_section_at_their_fill_agree(whole):
