@@ -193,7 +193,8 @@ class ConveyorResult:
         ``OVERLAP_STOP`` and was evaluated there, see ``OVERLAP_POLICY``), timing,
         the steady means (with ``_stderr``) of axial_speed_ratio and corotation,
         ``pitch_fill`` and ``pitch_fill_stderr`` (each simulated pitch's fill, pitch 0 at the
-        feed end), ``torque_developing_ratio`` (the first two conveying pitches' torque ratio,
+        feed end; a short last pitch of its own shorter free volume),
+        ``torque_developing_ratio`` (the first two conveying pitches' torque ratio,
         `screwdoe.solver._wall_regions.developing_ratio`; a truncated run above 1 +
         ``DEVELOPING_TOLERANCE`` warns), and
         ``power_standard``: the DIN 15262 terms (``progress``, ``no_load``, ``lift``,
@@ -782,10 +783,14 @@ class _ConveyorRun:
         return mass / (self.free_volume * self.bulk_density)
 
     def _pitch_fill(self, window_values: dict) -> list[float]:
-        """Each simulated pitch's fill fraction (of its share of the free volume, at bulk
-        density) from the window's means or standard errors of ``holdup_pitch_k``."""
+        """Each simulated pitch's fill fraction (of its share of the free volume, in proportion
+        to its length: the last pitch region of a length that is no whole number of pitches is
+        short; at bulk density) from the window's means or standard errors of
+        ``holdup_pitch_k``."""
         n = self.regions.n_pitches
-        return [n * self._fill_of(window_values[f"holdup_pitch_{k}"]) for k in range(n)]
+        pitch = self.conveyor.pitch
+        shares = [min(pitch, self.length - k * pitch) / self.length for k in range(n)]
+        return [self._fill_of(window_values[f"holdup_pitch_{k}"]) / shares[k] for k in range(n)]
 
     def _fill(self):
         """Place the target mass: in periodic mode by the fill procedure

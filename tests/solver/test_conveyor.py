@@ -132,11 +132,12 @@ def test_full_smoke_conserves_mass_exactly(full):
 
 
 def test_pitch_fills_add_up_to_the_fill_and_a_periodic_bed_is_even(periodic, full):
-    """Each pitch's fill is its holdup over its share of the free volume: their mean is the
-    run's fill; the two pitches of a periodic section hold the same bed within its noise."""
+    """Each pitch's fill is its holdup over its share of the free volume (by its length): their
+    length-weighted mean is the run's fill; the two pitches of a periodic section hold the same
+    bed within its noise."""
     for res in (periodic, full):
         fills = np.array(res.details["pitch_fill"])
-        assert fills.mean() == pytest.approx(res.fill_fraction, rel=1e-9)
+        assert fills.mean() == pytest.approx(res.fill_fraction, rel=1e-9)  # whole pitches
         last = res.timeseries.iloc[-1]
         pitches = [last[f"holdup_pitch_{k}"] for k in range(fills.size)]
         assert sum(pitches) == pytest.approx(last["holdup_mass"], rel=1e-12)
@@ -473,3 +474,23 @@ def test_the_plausibility_band_is_closed_and_no_flow_gives_no_estimate():
     for flow in (0.0, -0.2, float("nan")):
         c = compare_power_with_standard(10.0, flow, 0.1, **kwargs)
         assert c.standard is None and math.isnan(c.ratio) and not c.outside
+
+
+def test_an_even_bed_reads_the_same_fill_in_a_short_last_pitch():
+    """1 m of 82.5 mm pitch is 12 whole pitches and a 10 mm end: a bed of even fill 0.6 holds mass
+    in proportion to each region's length, and every region, the short one too, reads 0.6 (an
+    equal share per region read the whole pitches 7 % fuller and the end 92 % emptier)."""
+    from types import SimpleNamespace
+
+    from screwdoe.solver.conveyor import _ConveyorRun
+
+    pitch, length, volume, density = 0.0825, 1.0, 5.6e-3, 1780.0
+    n = 13
+    lengths = [min(pitch, length - k * pitch) for k in range(n)]
+    values = {f"holdup_pitch_{k}": 0.6 * volume * density * lengths[k] / length for k in range(n)}
+    run = SimpleNamespace(
+        regions=SimpleNamespace(n_pitches=n), conveyor=SimpleNamespace(pitch=pitch),
+        length=length, _fill_of=lambda mass: mass / (volume * density),
+    )  # fmt: skip
+    fills = _ConveyorRun._pitch_fill(run, values)
+    np.testing.assert_allclose(fills, 0.6, rtol=1e-12)

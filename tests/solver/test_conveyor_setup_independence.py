@@ -139,9 +139,10 @@ def test_developed_pitches_and_a_periodic_section_at_their_fill_agree(whole):
     torques = _window_pitch_torques(last)
     holdup = last[[f"holdup_pitch_{k}" for k in range(len(torques))]].mean().to_numpy()
     developed = slice(3, len(torques) - 3)  # clear of the hopper's pitches and the outlet
-    # each pitch's fill as the result reports it (its share of the free volume, bulk density)
-    scale = len(torques) / (result.details["free_volume"] * result.details["bulk_density"])
-    fill = float(holdup[developed].mean() * scale)
+    # each whole pitch's fill as the result reports it (its length's share of the free volume,
+    # at bulk density; the 1 m screw is 12.12 pitches)
+    pitch_volume = CENTRE.pitch / CENTRE.length * result.details["free_volume"]
+    fill = float(holdup[developed].mean() / (pitch_volume * result.details["bulk_density"]))
     # a 2-pitch periodic section of the same screw (a copy 2 pitches long: the pour of a
     # periodic run meshes and fills the conveyor it is given, and the whole 1 m is 12 pitches)
     section = dataclasses.replace(CENTRE, length=2 * CENTRE.pitch)
